@@ -1,0 +1,24 @@
+"""tti_core: installable with pip (pip install ./src) and buildable by colcon (ament_python)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "tti_core"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=[PACKAGE, PACKAGE + ".*"]),
+    package_data={PACKAGE: ["data/*"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    install_requires=["numpy", "scipy", "pyyaml", "tqdm"],
+    zip_safe=False,
+    maintainer="TTI maintainers",
+    maintainer_email="tti-maintainers@example.org",
+    description="Physics, estimators and evaluation for passive UV time-to-intercept estimation.",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    entry_points={"console_scripts": []},
+)

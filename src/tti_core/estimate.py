@@ -1,0 +1,84 @@
+"""The result every TTI estimator returns: value, uncertainty, status (DESIGN 5.4, 6).
+
+Status codes and confidence kinds mirror the constants of tti_msgs/TtiEstimate and
+tti_msgs/TtiConfidence one for one (a test checks it), so nodes copy them without a table.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from enum import IntEnum
+
+NAN = math.nan
+
+
+class Status(IntEnum):
+    """Why an estimate is, or is not, usable (TtiEstimate.STATUS_*)."""
+
+    OK = 0
+    DIVERGED = 1  # Newton-Raphson steps grew (thesis 4.3.4.2)
+    SINGULAR = 2  # Newton-Raphson Hessian singular (thesis 4.3.4.2)
+    MAX_ITERATIONS = 3  # iteration limit before tolerance (thesis 4.3.4.3)
+    INSUFFICIENT_DATA = 4  # fewer frames or bins than the method needs
+    BAD_INPUT = 5  # wrong shape, NaN or negative counts
+    NO_SIGNAL = 6  # all zero or flat: nothing to fit
+    SATURATED = 7  # saturated pixels in the window
+    AT_BOUND = 8  # the optimum lies on the edge of the searchable range
+    STREAM_FAULT = 9  # a stream stalled or the streams' stamps disagree
+    TRACK_RESET = 10  # a track was (re)initialised
+
+
+#: Statuses whose tti_s is an estimate a user may act on. AT_BOUND is one: the thesis's own
+#: grid search returns its edge entry as the estimate (3.6.2), and the improved methods flag it.
+VALID_STATUSES = frozenset({Status.OK, Status.AT_BOUND, Status.TRACK_RESET})
+
+
+class ConfidenceKind(IntEnum):
+    """What the scalar confidence means (TtiConfidence.CONFIDENCE_*)."""
+
+    NONE = 0
+    POSTERIOR_20PCT = 1  # P(|TTI - tti_s| <= 0.2 tti_s | data), thesis 5.2.3 rule of thumb
+    EMPIRICAL_20PCT = 2  # fraction of similar simulated runs within 20 % (thesis 4.6)
+
+
+@dataclass(frozen=True)
+class TtiEstimate:
+    """One window's TTI estimate with its uncertainty.
+
+    tti_s is the time to intercept from the end of the window's last frame. Fields a method
+    does not estimate stay NaN (range, velocity, intensity) or -1 (atmosphere_index).
+    """
+
+    method: str
+    status: Status
+    message: str = ""
+    tti_s: float = NAN
+    range_m: float = NAN
+    velocity_mps: float = NAN
+    intensity_mw_sr: float = NAN
+    atmosphere_index: int = -1
+    iterations: int = 0
+    standard_error_s: float = NAN
+    interval_lower_s: float = NAN
+    interval_upper_s: float = NAN
+    interval_level: float = 0.90
+    confidence: float = NAN
+    confidence_kind: ConfidenceKind = ConfidenceKind.NONE
+    fit_cost: float = NAN
+    compute_time_s: float = NAN
+
+    @property
+    def valid(self) -> bool:
+        """True when tti_s may be used: a valid status and a finite value."""
+        return self.status in VALID_STATUSES and math.isfinite(self.tti_s)
+
+    def with_compute_time(self, seconds: float) -> "TtiEstimate":
+        """The same estimate with compute_time_s set."""
+        return replace(self, compute_time_s=float(seconds))
+
+
+def invalid(method: str, status: Status, message: str, **fields) -> TtiEstimate:
+    """An estimate that carries no value, only why (DESIGN 9: never a crash)."""
+    if status in VALID_STATUSES:
+        raise ValueError(f"status {status.name} is a valid status; an invalid estimate needs another")
+    return TtiEstimate(method=method, status=status, message=message, **fields)
