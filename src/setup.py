@@ -20,5 +20,11 @@ setup(
     description="Physics, estimators and evaluation for passive UV time-to-intercept estimation.",
     license="Apache-2.0",
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "tti-tables = tti_core.scattering_tables:main",
+            "tti-figures = tti_core.figures:main",
+            "tti-canonical = tti_core.canonical_set:main",
+        ]
+    },
 )
