@@ -9,8 +9,8 @@ cd "$(dirname "$0")/.."
 
 VENV=${VENV:-.venv}
 PY=${PYTHON:-python3.11}
-LOG=build/setup-pip.log
-mkdir -p build
+LOG=${SETUP_LOG:-build/setup-pip.log}
+mkdir -p "$(dirname "$LOG")"
 
 die() { echo "setup: $*" >&2; exit 1; }
 
@@ -26,12 +26,25 @@ command -v make >/dev/null 2>&1 || die "make is missing: apt-get install make"
 
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV" || die "could not create the virtual environment $VENV"
 
+index_url() {
+  [ -n "${PIP_INDEX_URL:-}" ] && { echo "$PIP_INDEX_URL"; return; }
+  "$VENV/bin/python" -m pip config get global.index-url 2>/dev/null || echo "https://pypi.org/simple"
+}
+
+registry_reachable() {
+  "$VENV/bin/python" -c 'import sys, urllib.request
+try:
+    urllib.request.urlopen(sys.argv[1].rstrip("/") + "/pip/", timeout=15)
+except Exception:
+    sys.exit(1)' "$(index_url)"
+}
+
 pip_install() {
-  if ! "$VENV/bin/python" -m pip install --disable-pip-version-check -q "$@" >"$LOG" 2>&1; then
-    if grep -qiE "NewConnectionError|Temporary failure in name resolution|Network is unreachable|Max retries exceeded|ConnectionError|timed out" "$LOG"; then
-      die "cannot reach the package registry (PyPI); see $LOG"
+  if ! "$VENV/bin/python" -m pip install --disable-pip-version-check "$@" >"$LOG" 2>&1; then
+    if ! registry_reachable; then
+      die "cannot reach the package registry ($(index_url)); see $LOG"
     elif grep -qiE "No matching distribution|Could not find a version" "$LOG"; then
-      die "a pinned package is not on the registry: $(grep -m1 -iE 'No matching distribution|Could not find a version' "$LOG")"
+      die "a pinned package is not on the registry: $(grep -m1 -iE 'No matching distribution' "$LOG")"
     else
       die "pip failed: $(grep -m1 -iE '^ERROR' "$LOG" || tail -n1 "$LOG"); see $LOG"
     fi

@@ -1,0 +1,34 @@
+# The project's commands. `make demo` (the main job) and `make test` set up what they need.
+SHELL := /bin/bash
+VENV ?= .venv
+STAMPS := build/.stamps
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+
+# Anything that changes what colcon installs (new modules need no rebuild: --symlink-install).
+PKG_INPUTS := $(shell find src tti_msgs tti_ros tti_sensor_sim tti_estimator tti_bringup \
+	\( -name package.xml -o -name setup.py -o -name setup.cfg -o -name CMakeLists.txt -o -name '*.msg' \
+	   -o -path '*/config/*' -o -path '*/resource/*' -o -path '*/launch/*' \) -not -path '*/__pycache__/*' 2>/dev/null)
+
+.PHONY: setup test test-all demo report bench clean
+
+setup: $(STAMPS)/built
+
+$(STAMPS)/venv: requirements/constraints.txt requirements/ros.txt requirements/project.txt scripts/setup.sh scripts/fix_ros_wheels.py
+	@mkdir -p $(STAMPS)
+	@scripts/setup.sh
+	@touch $@
+
+$(STAMPS)/built: $(STAMPS)/venv $(PKG_INPUTS) scripts/build.sh
+	@scripts/build.sh
+	@touch $@
+
+## test: the suite CI runs (unit, statistical cut, node, bag and replay tests)
+test: setup
+	@scripts/run.sh python -m pytest -q -m "not slow" $(PYTEST_ARGS)
+
+## test-all: everything, the long statistical and soak tests included
+test-all: setup
+	@scripts/run.sh python -m pytest -q $(PYTEST_ARGS)
+
+clean:
+	rm -rf build install log

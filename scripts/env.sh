@@ -1,0 +1,18 @@
+# Source this file for a shell with the project's ROS 2 environment:
+#   source scripts/env.sh
+# DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST). Where ros2cli is not
+# installed (the PyPI wheels), a small `ros2` shim (scripts/ros2) offers `ros2 run`,
+# `ros2 topic echo` and `ros2 bag record|play|info` on the project's own tools.
+_tti_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
+if [ ! -f "$_tti_root/install/setup.bash" ]; then
+  echo "env.sh: $_tti_root/install/setup.bash is missing: run 'make setup' first" >&2
+else
+  _tti_u=$-; set +u
+  # shellcheck disable=SC1091
+  source "$_tti_root/install/setup.bash"
+  case $_tti_u in *u*) set -u;; esac
+  if ! command -v ros2 >/dev/null 2>&1; then export PATH="$_tti_root/scripts/ros2cli:$PATH"; fi
+fi
+unset _tti_root _tti_u

@@ -1,0 +1,27 @@
+"""Test session set-up: DDS on loopback only, and a ROS_DOMAIN_ID of this run's own.
+
+Every ROS test process (this one and the nodes it starts) inherits both, so two test runs
+on one machine never see each other's messages (ROS_WHEELS.md: parallel runs on one domain
+cross-talk). The domain id stays reserved (domain_coordinator holds a port) until the
+session ends. Pure tti_core tests run without ROS installed.
+"""
+import os
+
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+_reservation = None
+
+
+def pytest_configure(config):
+    global _reservation
+    try:
+        import domain_coordinator
+    except ImportError:  # tti_core alone, without the ROS wheels
+        return
+    _reservation = domain_coordinator.domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(_reservation.__enter__())
+
+
+def pytest_unconfigure(config):
+    if _reservation is not None:
+        _reservation.__exit__(None, None, None)

@@ -1,0 +1,74 @@
+"""Helpers for tests over real topics and real processes.
+
+Waiting is always on a condition with a timeout, never a fixed sleep (discovery across
+processes takes 15 ms to 2.6 s, ROS_WHEELS.md).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+import rclpy
+from ament_index_python.packages import get_package_prefix
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+
+TIMEOUT_S = 15.0
+
+
+def executable(package: str, name: str) -> Path:
+    """Where `ros2 run package name` finds the executable."""
+    return Path(get_package_prefix(package)) / "lib" / package / name
+
+
+def spawn(package: str, name: str, *ros_args: str, args: tuple = (), **popen) -> subprocess.Popen:
+    """Start an installed executable with --ros-args ros_args; output captured as text."""
+    cmd = [str(executable(package, name)), *args]
+    if ros_args:
+        cmd += ["--ros-args", *ros_args]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ), **popen)
+
+
+def stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout_s: float = TIMEOUT_S) -> tuple[int, str, str]:
+    """Send sig, wait for the exit; return (exit code, stdout, stderr). Kills if it hangs."""
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        raise AssertionError(f"{proc.args[0]} did not exit within {timeout_s} s of {sig!r}:\n{err}")
+    return proc.returncode, out, err
+
+
+@contextmanager
+def ros_context():
+    """An rclpy context of the test's own, shut down afterwards."""
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        context.try_shutdown()
+
+
+def spin_until(predicate, nodes, timeout_s: float = TIMEOUT_S, context=None) -> bool:
+    """Spin the nodes until predicate() is true or the timeout passes; return predicate()."""
+    executor = SingleThreadedExecutor(context=context or nodes[0].context)
+    for node in nodes:
+        executor.add_node(node)
+    deadline = time.monotonic() + timeout_s
+    try:
+        while not predicate() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+        return bool(predicate())
+    finally:
+        for node in nodes:
+            executor.remove_node(node)
+        executor.shutdown()

@@ -1,0 +1,120 @@
+"""Each installed executable starts a real node, shows in the ROS graph, and stops on SIGINT.
+
+Also: a refused parameter stops a node at start-up with one line and exit code 2, and the
+test session's ROS_DOMAIN_ID keeps other runs' traffic out.
+"""
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("rclpy")
+import rclpy  # noqa: E402
+from ament_index_python.packages import get_package_prefix  # noqa: E402
+
+from rostools import executable, ros_context, spawn, spin_until, stop  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+PROJECT_PACKAGES = ("tti_sensor_sim", "tti_estimator", "tti_bringup")
+
+#: Offline command-line tools (no ROS node): tested where their job is.
+OFFLINE_TOOLS = {("tti_bringup", "bag_info")}
+
+
+def start_arguments(tmp_path):
+    """(package, executable) -> (node name, --ros-args list, plain args)."""
+    return {
+        ("tti_bringup", "record"): ("record", ["-p", f"output:={tmp_path / 'bag'}"], ()),
+        ("tti_bringup", "echo"): ("echo", [], ("/rosout", "--timeout", "30")),
+        ("tti_bringup", "play"): ("play", ["-p", f"bag:={tmp_path / 'bag'}", "-p", "start_delay_s:=30.0"], ()),
+    }
+
+
+def installed_executables():
+    found = []
+    for package in PROJECT_PACKAGES:
+        try:
+            lib = os.path.join(get_package_prefix(package), "lib", package)
+        except Exception:  # noqa: BLE001 - package not built yet
+            continue
+        found += [(package, name) for name in sorted(os.listdir(lib)) if os.access(os.path.join(lib, name), os.X_OK)]
+    return found
+
+
+def test_every_executable_has_a_start_test(tmp_path):
+    missing = set(installed_executables()) - set(start_arguments(tmp_path)) - OFFLINE_TOOLS
+    assert not missing, f"executables without a start/stop test: {sorted(missing)}"
+
+
+@pytest.fixture(scope="module")
+def recorded_bag(tmp_path_factory):
+    """A small bag, so that play has something to open."""
+    path = tmp_path_factory.mktemp("bags") / "bag"
+    proc = spawn("tti_bringup", "record", "-p", f"output:={path}")
+    with ros_context() as ctx:
+        node = rclpy.create_node("probe", context=ctx)
+        assert spin_until(lambda: "record" in node.get_node_names(), [node])
+        node.destroy_node()
+    code, _, err = stop(proc)
+    assert code == 0, err
+    return path
+
+
+@pytest.mark.parametrize("package,name", [e for e in installed_executables()
+                                          if e not in OFFLINE_TOOLS], ids=lambda v: v)
+def test_starts_is_visible_and_stops_on_sigint(package, name, tmp_path, recorded_bag):
+    node_name, ros_args, args = start_arguments(tmp_path)[(package, name)]
+    if name == "play":
+        ros_args = ["-p", f"bag:={recorded_bag}", "-p", "start_delay_s:=30.0"]
+    proc = spawn(package, name, *ros_args, args=args)
+    with ros_context() as ctx:
+        probe = rclpy.create_node("probe", context=ctx)
+        seen = spin_until(lambda: node_name in probe.get_node_names() or proc.poll() is not None, [probe])
+        visible = node_name in probe.get_node_names()
+        probe.destroy_node()
+    code, _, err = stop(proc, signal.SIGINT)
+    assert seen and visible, f"{package}/{name} never appeared in the graph:\n{err}"
+    assert code == 0, f"{package}/{name} exited {code} on SIGINT:\n{err}"
+
+
+def test_refused_parameter_exits_with_one_line(tmp_path):
+    existing = tmp_path / "exists"
+    existing.mkdir()
+    proc = subprocess.run([str(executable("tti_bringup", "record")), "--ros-args", "-p", f"output:={existing}"],
+                          capture_output=True, text=True, timeout=30, env=dict(os.environ))
+    assert proc.returncode == 2
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "output" in lines[0] and "exists already" in lines[0], proc.stderr
+
+
+PUBLISHER = """
+import sys, rclpy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node('other_run')
+pub = node.create_publisher(String, '/isolation_probe', 10)
+node.create_timer(0.05, lambda: pub.publish(String(data='x')))
+rclpy.spin(node)
+"""
+
+
+def test_session_domain_keeps_other_runs_out():
+    """A publisher on another domain id is invisible; the same publisher on ours is seen."""
+    import domain_coordinator
+    ours = os.environ["ROS_DOMAIN_ID"]
+    with domain_coordinator.domain_id() as other:
+        assert str(other) != ours
+        results = {}
+        for label, domain in (("other", str(other)), ("ours", ours)):
+            env = dict(os.environ, ROS_DOMAIN_ID=domain)
+            proc = subprocess.Popen([sys.executable, "-c", PUBLISHER], env=env, stderr=subprocess.PIPE, text=True)
+            with ros_context() as ctx:
+                node = rclpy.create_node("listener", context=ctx)
+                results[label] = spin_until(lambda: "other_run" in node.get_node_names(), [node],
+                                            timeout_s=3.0 if label == "other" else 15.0)
+                node.destroy_node()
+            stop(proc)
+    assert results == {"other": False, "ours": True}

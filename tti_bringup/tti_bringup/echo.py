@@ -1,0 +1,104 @@
+"""echo: print a topic's messages as YAML, like `ros2 topic echo`, where ros2cli is missing.
+
+    ros2 run tti_bringup echo /uv/rings --once
+    ros2 run tti_bringup echo /tti/param_match/estimate --count 5 --field tti_s
+    ros2 run tti_bringup echo /uv/frame --once --no-arr
+
+The type comes from the graph (it waits up to --timeout s for a publisher). Exit code 0
+after printing what was asked, 1 if no publisher or message came in time.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from tti_ros.msgtypes import import_message_type
+from tti_ros.msgyaml import field, message_to_yaml
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(prog="echo", description="Print a topic's messages as YAML.")
+    parser.add_argument("topic")
+    parser.add_argument("--once", action="store_true", help="print one message and exit")
+    parser.add_argument("--count", type=int, default=0, help="print this many messages and exit")
+    parser.add_argument("--field", default="", help="print only this field, e.g. header.stamp")
+    parser.add_argument("--no-arr", action="store_true", help="print arrays as their type and length")
+    parser.add_argument("--truncate-length", type=int, default=128, help="array items to print")
+    parser.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for a publisher and for each message")
+    return parser.parse_args(argv)
+
+
+class Echo(Node):
+    """Subscribe to one topic and print each message."""
+
+    def __init__(self, opts):
+        super().__init__("echo")
+        self.opts = opts
+        self.printed = 0
+        self.limit = 1 if opts.once else opts.count
+        self.sub = None
+
+    def find_type(self) -> str | None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic == self.opts.topic:
+                return types[0]
+        return None
+
+    def subscribe(self, msgtype: str) -> None:
+        pubs = self.get_publishers_info_by_topic(self.opts.topic)
+        reliable = bool(pubs) and all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
+        self.sub = self.create_subscription(import_message_type(msgtype), self.opts.topic, self.on_message, qos)
+
+    def on_message(self, msg) -> None:
+        if self.done:
+            return
+        value = field(msg, self.opts.field) if self.opts.field else msg
+        sys.stdout.write(message_to_yaml(value, self.opts.truncate_length, self.opts.no_arr) + "---\n")
+        sys.stdout.flush()
+        self.printed += 1
+
+    @property
+    def done(self) -> bool:
+        return bool(self.limit) and self.printed >= self.limit
+
+
+def spin_until(node: Node, predicate, timeout_s: float) -> bool:
+    """Spin node until predicate() holds or timeout_s passes; return predicate()."""
+    deadline = time.monotonic() + timeout_s
+    while rclpy.ok() and time.monotonic() < deadline and not predicate():
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return predicate()
+
+
+def main(args=None) -> int:
+    opts = parse_args(sys.argv[1:] if args is None else args)
+    rclpy.init()
+    node = Echo(opts)
+    try:
+        if not spin_until(node, lambda: node.find_type() is not None, opts.timeout):
+            print(f"echo: no publisher on {opts.topic} within {opts.timeout:g} s", file=sys.stderr)
+            return 1
+        node.subscribe(node.find_type())
+        if node.limit and not spin_until(node, lambda: node.done, opts.timeout * node.limit):
+            print(f"echo: {node.printed} of {node.limit} messages on {opts.topic} within the timeout",
+                  file=sys.stderr)
+            return 1
+        while rclpy.ok() and not node.limit:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

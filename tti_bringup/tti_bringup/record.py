@@ -1,0 +1,110 @@
+"""record: write topics into a rosbag2 directory with MCAP storage, like `ros2 bag record`.
+
+Subscribes to the requested topics as they appear in the graph (type and QoS taken from the
+publishers, as rosbag2 does), takes the serialized bytes as they arrive (raw subscriptions:
+no deserialization) and writes them with the node clock's receive time (sim time under
+use_sim_time). zstd-compressed chunks, embedded message definitions. SIGINT or SIGTERM closes
+the bag cleanly: summary, index and metadata.yaml written.
+
+    ros2 run tti_bringup record --ros-args -p output:=bags/run1
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+
+from tti_core.bagio import COMPRESSION, BagWriter, project_typestore, qos_entry
+from tti_ros.diagnostics import Diagnostics
+from tti_ros.msgtypes import import_message_type, project_msg_dirs
+from tti_ros.node_main import run
+from tti_ros.parameters import Param, declare_parameters
+
+#: Every topic the project publishes (DESIGN 3); the default selection.
+PROJECT_TOPICS = ["/uv/frame", "/uv/rings", "/uv/window", "/tti/truth",
+                  "/tti/param_match/estimate", "/tti/param_match/confidence",
+                  "/tti/curve_fit/estimate", "/tti/curve_fit/confidence",
+                  "/tti/fusion/estimate", "/tti/fusion/confidence",
+                  "/tti/track/estimate", "/tti/track/confidence", "/diagnostics"]
+
+
+def _check_output(path: str) -> None:
+    if not path:
+        raise ValueError("output = '' is not accepted: give a directory path for the new bag")
+    if os.path.exists(path):
+        raise ValueError(f"output = {path!r} exists already: a bag is written into a new directory")
+
+
+PARAMS = [
+    Param("output", "", "directory of the new bag (must not exist)", check=_check_output),
+    Param("topics", PROJECT_TOPICS, "topics to record, as they appear in the graph"),
+    Param("all_topics", False, "record every topic that appears (like ros2 bag record -a)"),
+    Param("compression", "zstd", "MCAP chunk compression", choices=COMPRESSION),
+    Param("discovery_period_s", 0.2, "how often to look for new topics", "s", low=0.01, high=10.0),
+]
+
+
+class Recorder(Node):
+    """Subscribe raw to topics as they appear and write each message into the bag."""
+
+    def __init__(self):
+        super().__init__("record")
+        self.p = declare_parameters(self, PARAMS)
+        self.diag = Diagnostics(self)
+        self.bag = BagWriter(self.p.output, project_typestore(project_msg_dirs()), self.p.compression)
+        self._subs = {}
+        self._skipped: set[str] = set()
+        self._discover()
+        self.create_timer(self.p.discovery_period_s, self._discover)
+        self.get_logger().info(f"recording to {self.p.output} ({self.p.compression} chunks)")
+
+    def _wanted(self, topic: str) -> bool:
+        return self.p.all_topics or topic in self.p.topics
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or topic in self._skipped or not self._wanted(topic):
+                continue
+            try:
+                msg_class = import_message_type(types[0])
+            except ValueError as err:
+                self._skipped.add(topic)
+                self.diag.problem("unknown_type", f"not recording {topic}: {err}")
+                continue
+            qos = self._subscription_qos(topic)
+            self.bag.add_topic(topic, types[0], [qos_entry(qos.reliability == ReliabilityPolicy.RELIABLE,
+                                                           qos.depth)])
+            self._subs[topic] = self.create_subscription(
+                msg_class, topic, lambda data, t=topic: self._write(t, data), qos, raw=True)
+            self.get_logger().info(f"recording {topic} [{types[0]}]")
+        self.diag.values["topics"] = str(len(self._subs))
+
+    def _subscription_qos(self, topic: str) -> QoSProfile:
+        """Reliable if every publisher offers it (else best effort), like rosbag2's adaptive QoS."""
+        pubs = self.get_publishers_info_by_topic(topic)
+        reliable = bool(pubs) and all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
+        transient = bool(pubs) and all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
+        return QoSProfile(depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+    def _write(self, topic: str, data: bytes) -> None:
+        self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+        self.diag.counters["messages"] += 1
+
+    def destroy_node(self) -> None:
+        """Close the bag (summary, index, metadata.yaml) before the node goes."""
+        self.bag.close()
+        total = sum(self.bag.counts.values())
+        self.get_logger().info(f"bag closed: {Path(self.p.output)} with {total} messages")
+        super().destroy_node()
+
+
+def main(args=None) -> int:
+    return run(Recorder, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

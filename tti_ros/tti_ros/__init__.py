@@ -1,0 +1,1 @@
+"""Shared rclpy helpers of the TTI suite (parameters, diagnostics, QoS, conversions)."""

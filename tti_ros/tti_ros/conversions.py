@@ -1,0 +1,158 @@
+"""Conversions between tti_core arrays and results and tti_msgs messages.
+
+Nodes stay thin: they call these, then tti_core. Incoming messages are checked here and a
+malformed one raises `BadMessage` with a one-line reason (DESIGN 9); nodes count and report it
+and keep going. Image data is moved as bytes (`arr.tobytes()`, `np.frombuffer`): assigning a
+numpy array to `Image.data` goes element by element and caps a node near 55 Hz
+(ROS_WHEELS.md, "the trap").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from sensor_msgs.msg import Image
+
+from tti_core.estimate import TtiEstimate as CoreEstimate
+from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate, UvFrame
+
+SENSOR_FRAME_IDS = ("uv_sensor_px", "uv_sensor_nx", "uv_sensor_py", "uv_sensor_ny", "uv_sensor_pz", "uv_sensor_nz")
+ARRAY_FRAME_ID = "uv_array"
+MIN_PIXELS = 8
+
+
+class BadMessage(ValueError):
+    """An incoming message that cannot be used; str() is the one-line reason."""
+
+
+def ns_to_stamp(ns: int) -> Time:
+    """builtin_interfaces/Time from integer nanoseconds."""
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    """Integer nanoseconds from builtin_interfaces/Time."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def frame_to_msg(counts: np.ndarray, stamp_ns: int, frame_index: int, integration_time_s: float,
+                 bit_depth: int, saturated_pixels: int) -> UvFrame:
+    """UvFrame from counts of shape (6, N, N), uint16, sensor order +x, -x, +y, -y, +z, -z."""
+    counts = np.ascontiguousarray(counts, dtype=np.uint16)
+    n = counts.shape[1]
+    msg = UvFrame(frame_index=int(frame_index), integration_time_s=float(integration_time_s),
+                  saturated_pixels=int(saturated_pixels), bit_depth=int(bit_depth))
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = ARRAY_FRAME_ID
+    for k, frame_id in enumerate(SENSOR_FRAME_IDS):
+        img = msg.images[k]
+        img.header.stamp = msg.header.stamp
+        img.header.frame_id = frame_id
+        img.height = img.width = n
+        img.encoding = "mono16"
+        img.is_bigendian = 0
+        img.step = 2 * n
+        img.data = counts[k].tobytes()
+    return msg
+
+
+def _image_array(img: Image, k: int, n: int) -> np.ndarray:
+    if img.encoding != "mono16":
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): encoding {img.encoding!r}, expected 'mono16'")
+    if img.height != n or img.width != n:
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): {img.height}x{img.width} pixels, expected {n}x{n} like image 0")
+    if img.step != 2 * n:
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): step {img.step} bytes, expected {2 * n}")
+    if len(img.data) != 2 * n * n:
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): {len(img.data)} data bytes, expected {2 * n * n}")
+    dtype = ">u2" if img.is_bigendian else "<u2"
+    return np.frombuffer(img.data, dtype=dtype).reshape(n, n)
+
+
+def msg_to_frame(msg: UvFrame) -> np.ndarray:
+    """Counts (6, N, N) uint16 from a UvFrame; BadMessage if any image is malformed."""
+    n = int(msg.images[0].height)
+    if n < MIN_PIXELS:
+        raise BadMessage(f"image 0: {n} pixels per side, at least {MIN_PIXELS} expected")
+    if not math.isfinite(msg.integration_time_s) or msg.integration_time_s <= 0:
+        raise BadMessage(f"integration_time_s = {msg.integration_time_s}, expected > 0")
+    frames = np.empty((6, n, n), dtype=np.uint16)
+    for k, img in enumerate(msg.images):
+        frames[k] = _image_array(img, k, n)
+    return frames
+
+
+@dataclass(frozen=True)
+class RingBin:
+    """The content of a RingSums message as arrays (sums in counts, stamps in ns)."""
+
+    stamp_ns: int
+    first_frame_index: int
+    last_frame_index: int
+    frames_binned: int
+    integration_time_s: float
+    azimuth_rad: float
+    elevation_rad: float
+    inner_deg: np.ndarray
+    outer_deg: np.ndarray
+    sums: np.ndarray
+    pixels: np.ndarray
+    saturated: bool
+    status: int
+
+
+def ring_bin_to_msg(b: RingBin) -> RingSums:
+    """RingSums from a RingBin."""
+    msg = RingSums(first_frame_index=int(b.first_frame_index), last_frame_index=int(b.last_frame_index),
+                   frames_binned=int(b.frames_binned), integration_time_s=float(b.integration_time_s),
+                   aoa_azimuth_rad=float(b.azimuth_rad), aoa_elevation_rad=float(b.elevation_rad),
+                   ring_inner_radius_deg=[float(x) for x in b.inner_deg],
+                   ring_outer_radius_deg=[float(x) for x in b.outer_deg],
+                   sums=[int(x) for x in b.sums], pixels=[int(x) for x in b.pixels],
+                   saturated=bool(b.saturated), status=int(b.status))
+    msg.header.stamp = ns_to_stamp(b.stamp_ns)
+    msg.header.frame_id = ARRAY_FRAME_ID
+    return msg
+
+
+def msg_to_ring_bin(msg: RingSums) -> RingBin:
+    """RingBin from RingSums; BadMessage if the arrays disagree or values are not usable."""
+    n = len(msg.sums)
+    if n == 0:
+        raise BadMessage("ring sums: no rings")
+    if not (len(msg.ring_inner_radius_deg) == len(msg.ring_outer_radius_deg) == n):
+        raise BadMessage(f"ring sums: {n} sums but {len(msg.ring_inner_radius_deg)} inner and "
+                         f"{len(msg.ring_outer_radius_deg)} outer radii")
+    if msg.frames_binned == 0 or not math.isfinite(msg.integration_time_s) or msg.integration_time_s <= 0:
+        raise BadMessage(f"ring sums: frames_binned {msg.frames_binned}, integration_time_s {msg.integration_time_s}")
+    pixels = np.asarray(msg.pixels, dtype=np.int64) if len(msg.pixels) == n else np.zeros(n, dtype=np.int64)
+    return RingBin(stamp_ns=stamp_to_ns(msg.header.stamp), first_frame_index=int(msg.first_frame_index),
+                   last_frame_index=int(msg.last_frame_index), frames_binned=int(msg.frames_binned),
+                   integration_time_s=float(msg.integration_time_s), azimuth_rad=float(msg.aoa_azimuth_rad),
+                   elevation_rad=float(msg.aoa_elevation_rad),
+                   inner_deg=np.asarray(msg.ring_inner_radius_deg, dtype=float),
+                   outer_deg=np.asarray(msg.ring_outer_radius_deg, dtype=float),
+                   sums=np.asarray(msg.sums, dtype=np.int64), pixels=pixels,
+                   saturated=bool(msg.saturated), status=int(msg.status))
+
+
+def estimate_to_msgs(est: CoreEstimate, stamp_ns: int, window_start_ns: int,
+                     frames_used: int) -> tuple[TtiEstimate, TtiConfidence]:
+    """The TtiEstimate and TtiConfidence pair for a tti_core estimate (same stamp, method)."""
+    stamp = ns_to_stamp(stamp_ns)
+    e = TtiEstimate(method=est.method, valid=bool(est.valid), status=int(est.status), message=est.message,
+                    tti_s=float(est.tti_s), range_m=float(est.range_m),
+                    closing_velocity_mps=float(est.velocity_mps), intensity_mw_sr=float(est.intensity_mw_sr),
+                    atmosphere_index=int(est.atmosphere_index), iterations=int(est.iterations),
+                    compute_time_s=float(est.compute_time_s), window_start=ns_to_stamp(window_start_ns),
+                    frames_used=int(frames_used))
+    e.header.stamp = stamp
+    e.header.frame_id = ARRAY_FRAME_ID
+    c = TtiConfidence(method=est.method, standard_error_s=float(est.standard_error_s),
+                      interval_lower_s=float(est.interval_lower_s), interval_upper_s=float(est.interval_upper_s),
+                      interval_level=float(est.interval_level), confidence=float(est.confidence),
+                      confidence_kind=int(est.confidence_kind), fit_cost=float(est.fit_cost))
+    c.header = e.header
+    return e, c

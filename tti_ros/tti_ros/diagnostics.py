@@ -1,0 +1,65 @@
+"""/diagnostics for every node (diagnostic_updater is not installable from the wheels).
+
+A `Diagnostics` keeps the node's current level and message plus named counters, publishes a
+diagnostic_msgs/DiagnosticArray once a second and at once when the level worsens, and logs
+each distinct problem once per `log_period_s` so a stream of bad messages gives one clear
+line, not a flood (DESIGN 9).
+"""
+from __future__ import annotations
+
+import time
+from collections import Counter
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
+
+
+class Diagnostics:
+    """Status, counters and rate-limited problem reports of one node."""
+
+    def __init__(self, node: Node, hardware_id: str = "uv_array", period_s: float = 1.0,
+                 log_period_s: float = 5.0):
+        self._node = node
+        self._hardware_id = hardware_id
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics",
+                                          QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self._level = OK
+        self._message = "starting"
+        self.counters: Counter[str] = Counter()
+        self.values: dict[str, str] = {}
+        self._last_logged: dict[str, float] = {}
+        self._log_period_s = log_period_s
+        self._timer = node.create_timer(period_s, self.publish)
+
+    def ok(self, message: str) -> None:
+        """The node works normally (again); the counters keep the history of problems."""
+        self._level, self._message = OK, message
+
+    def problem(self, kind: str, message: str, level: int = WARN) -> None:
+        """Count and report a problem of a kind (e.g. 'bad_image'); log it once per period."""
+        self.counters[kind] += 1
+        worse = level > self._level
+        self._level, self._message = max(level, self._level), message
+        now = time.monotonic()
+        if now - self._last_logged.get(kind, -1e9) >= self._log_period_s:
+            self._last_logged[kind] = now
+            log = self._node.get_logger().error if level >= ERROR else self._node.get_logger().warning
+            repeats = self.counters[kind]
+            log(f"{message}" + (f" ({repeats} so far)" if repeats > 1 else ""))
+        if worse:
+            self.publish()
+
+    def publish(self) -> None:
+        """Send the current status on /diagnostics."""
+        status = DiagnosticStatus(level=bytes([self._level]), name=self._node.get_fully_qualified_name(),
+                                  message=self._message, hardware_id=self._hardware_id)
+        pairs = [(k, str(v)) for k, v in sorted(self.counters.items())] + sorted(self.values.items())
+        status.values = [KeyValue(key=k, value=v) for k, v in pairs]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)

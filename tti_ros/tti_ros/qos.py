@@ -1,0 +1,25 @@
+"""QoS profiles of the project's topics (chosen in main(), logged by the node; STYLE.md).
+
+Frames, sums and estimates are RELIABLE by default: a lost frame or bin breaks an
+estimator's window (it resets), so on one host, where Fast DDS uses shared memory and keeps
+up with 100 Hz frames, reliability costs nothing. Depths give about a second of slack.
+`best_effort` is offered for frames on links where timeliness matters more than
+completeness (sensor-data QoS).
+"""
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
+
+#: Default history depth per topic family: about one second of messages.
+DEPTH = {"frames": 100, "sums": 200, "estimates": 50, "truth": 100}
+
+
+def profile(family: str, reliability: str = "reliable", depth: int | None = None) -> QoSProfile:
+    """QoS for a topic family ('frames', 'sums', 'estimates', 'truth')."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth or DEPTH[family],
+                      reliability=RELIABILITY[reliability], durability=DurabilityPolicy.VOLATILE)
+
+
+def describe(qos: QoSProfile) -> str:
+    """One-line description for the node's start-up log."""
+    return f"{qos.reliability.name.lower()}, keep_last {qos.depth}, {qos.durability.name.lower()}"
