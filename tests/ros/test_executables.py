@@ -60,6 +60,7 @@ def recorded_bag(tmp_path_factory):
         node.destroy_node()
     code, _, err = stop(proc)
     assert code == 0, err
+    assert (path / "metadata.yaml").is_file(), err
     return path
 
 

@@ -1,49 +1,64 @@
 """The main() shared by every node: init, spin, and a clean exit on SIGINT or SIGTERM.
 
-Exit codes: 0 after a clean shutdown (SIGINT, SIGTERM, or the nodes finishing their work:
-a node that sets its `finished` attribute to True ends the spin), 2 when a parameter was
-refused at start-up (one log line names it and its accepted range).
+rclpy's own signal handlers shut the context down wherever the signal lands, so a signal
+during a node's constructor leaves it half made (a bag writer never closed, RCLError
+tracebacks). Here SIGINT and SIGTERM only request a stop; the spin loop sees the request
+within 0.1 s, the nodes are destroyed in order (a recorder closes its bag) and then rclpy is
+shut down.
+
+Exit codes: 0 after a clean shutdown (a signal, or the nodes finishing their work: a node
+that sets its `finished` attribute to True ends the spin), 2 when a parameter was refused
+at start-up (one log line names it and its accepted range).
 """
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 from typing import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from tti_ros.parameters import ParameterError
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-def spin_until_finished(nodes: Sequence[Node], executor=None) -> None:
-    """Spin the nodes in one executor until shutdown or until every node that can finish has."""
+
+def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, executor=None) -> None:
+    """Spin the nodes in one executor until stop is set, rclpy shuts down, or all finishing nodes finish."""
     executor = executor or SingleThreadedExecutor()
     for node in nodes:
         executor.add_node(node)
     finishing = [n for n in nodes if hasattr(n, "finished")]
-    while rclpy.ok():
+    while rclpy.ok() and not stop.is_set():
         if finishing and all(n.finished for n in finishing):
             break
         executor.spin_once(timeout_sec=0.1)
 
 
 def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None = None) -> int:
-    """Create the node(s) with make_nodes() and spin them until shutdown; return the exit code."""
-    code = 0
+    """Create the node(s) with make_nodes() and spin them until a stop; return the exit code."""
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in STOP_SIGNALS}
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
-    rclpy.init(args=args)
+    code = 0
     try:
         made = make_nodes()
         nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-        spin_until_finished(nodes)
+        spin_until_finished(nodes, stop)
     except ParameterError as err:
         print(f"[ERROR] {err}", file=sys.stderr)
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except KeyboardInterrupt:
         pass
     finally:
-        for node in nodes:
+        for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return code
