@@ -1,0 +1,144 @@
+"""A simulated engagement as the uv_imager node and the demo take it: parameters or a YAML file.
+
+A scenario file is a flat YAML mapping with any of the keys of `Scenario` (unknown keys are
+refused, naming them), e.g.
+
+    intensity_mw_sr: 50.0
+    velocity_mps: 500.0
+    start_range_m: 4500.0      # or start_tti_s: 9.0
+    atmosphere: 5              # thesis table 3.1 preset; 0 = the explicit values below
+    ozone_ppb: 40.0
+    visibility_km: 23.0
+    arena: rural
+    azimuth_deg: 30.0
+    elevation_deg: -10.0
+    seed: 7
+    stop_range_m: 150.0
+
+Every value is validated with a message naming the key and its accepted range.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+import yaml
+
+from tti_core.validation import check_choice, check_int, check_range
+
+ARENAS = ("rural", "desert", "maritime", "urban")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Source, kinematics, atmosphere, sensor and run settings of one simulated engagement."""
+
+    intensity_mw_sr: float = 50.0  # in-band radiant intensity (thesis test set: 5..500)
+    velocity_mps: float = 500.0  # constant closing velocity
+    start_range_m: float = 4500.0  # range at the end of the first frame
+    start_tti_s: float = 0.0  # if > 0, sets the start range to velocity * start_tti_s
+    atmosphere: int = 5  # preset 1..27 (thesis table 3.1), or 0 for the explicit values
+    ozone_ppb: float = 40.0
+    visibility_km: float = 23.0
+    arena: str = "rural"
+    altitude_m: float = 1500.0
+    azimuth_deg: float = 0.0  # AOA, body frame (REP-103): from +x toward +y
+    elevation_deg: float = 0.0  # up from the x-y plane
+    n_pixels: int = 128  # per sensor side
+    frame_rate_hz: float = 100.0
+    seed: int = 1
+    stop_range_m: float = 100.0  # the engagement ends when the range falls below this
+    duration_s: float = 0.0  # if > 0, ends after this long at the latest
+    psf_sigma_px: float = 0.6  # optics and crosstalk blur of the direct spot
+    dark_counts_per_pixel_s: float = 0.0
+    bit_depth: int = 16
+    start_time_s: float = 1000.0  # header stamp of the first frame's start of integration
+
+    def __post_init__(self):
+        check_range("intensity_mw_sr", self.intensity_mw_sr, 0.0, 1e7, "mW/sr", low_inclusive=False)
+        check_range("velocity_mps", self.velocity_mps, 0.0, 5000.0, "m/s", low_inclusive=False)
+        check_range("start_range_m", self.start_range_m, 0.0, 50_000.0, "m", low_inclusive=False)
+        check_range("start_tti_s", self.start_tti_s, 0.0, 600.0, "s")
+        check_int("atmosphere", self.atmosphere, 0, 27)
+        check_range("ozone_ppb", self.ozone_ppb, 0.0, 300.0, "ppb")
+        check_range("visibility_km", self.visibility_km, 2.0, 300.0, "km")
+        check_choice("arena", self.arena, ARENAS)
+        check_range("altitude_m", self.altitude_m, 0.0, 11_000.0, "m")
+        check_range("azimuth_deg", self.azimuth_deg, -180.0, 180.0, "deg")
+        check_range("elevation_deg", self.elevation_deg, -90.0, 90.0, "deg")
+        check_int("n_pixels", self.n_pixels, 8, 2048)
+        check_range("frame_rate_hz", self.frame_rate_hz, 1.0, 1000.0, "Hz")
+        check_int("seed", self.seed, 0, 2**63 - 1)
+        check_range("stop_range_m", self.stop_range_m, 0.0, 50_000.0, "m")
+        check_range("duration_s", self.duration_s, 0.0, 3600.0, "s")
+        check_range("psf_sigma_px", self.psf_sigma_px, 0.05, 10.0, "px")
+        check_range("dark_counts_per_pixel_s", self.dark_counts_per_pixel_s, 0.0, 1e6, "counts/s")
+        check_int("bit_depth", self.bit_depth, 8, 16)
+        check_range("start_time_s", self.start_time_s, 0.0, 4e9, "s")
+        if self.start_range_m_effective <= self.stop_range_m:
+            raise ValueError(f"start range {self.start_range_m_effective:g} m must exceed stop_range_m "
+                             f"{self.stop_range_m:g} m")
+
+    @property
+    def start_range_m_effective(self) -> float:
+        """Range at the end of the first frame [m]."""
+        return self.velocity_mps * self.start_tti_s if self.start_tti_s > 0 else self.start_range_m
+
+    @property
+    def frame_period_s(self) -> float:
+        return 1.0 / self.frame_rate_hz
+
+    @property
+    def n_frames(self) -> int:
+        """Frames until the range falls below stop_range_m (or duration_s passes)."""
+        span_s = (self.start_range_m_effective - self.stop_range_m) / self.velocity_mps
+        if self.duration_s > 0:
+            span_s = min(span_s, self.duration_s)
+        return int(math.floor(span_s * self.frame_rate_hz + 1e-9)) + 1
+
+    def make_atmosphere(self):
+        """The tti_core.atmosphere.Atmosphere: the preset, or the explicit values."""
+        from tti_core.atmosphere import Atmosphere, preset
+        if self.atmosphere:
+            return preset(self.atmosphere)
+        return Atmosphere(self.ozone_ppb, self.visibility_km, self.arena, self.altitude_m)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def with_values(self, **values) -> "Scenario":
+        return replace(self, **values)
+
+
+KEYS = tuple(f.name for f in fields(Scenario))
+
+
+def scenario_from_mapping(mapping: dict, base: Scenario = Scenario()) -> Scenario:
+    """A Scenario from a mapping of keys; unknown keys or bad values raise ValueError."""
+    unknown = sorted(set(mapping) - set(KEYS))
+    if unknown:
+        raise ValueError(f"unknown scenario key(s): {', '.join(unknown)}; accepted: {', '.join(KEYS)}")
+    types = {f.name: f.type for f in fields(Scenario)}
+    values = {}
+    for key, value in mapping.items():
+        kind = types[key]
+        if kind in ("float", float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        values[key] = value
+    return replace(base, **values)
+
+
+def load_scenario(path: str | Path, base: Scenario = Scenario()) -> Scenario:
+    """Read a scenario YAML file (a flat mapping); errors name the file and the key."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as err:
+        raise ValueError(f"scenario file {path}: cannot read it ({err})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"scenario file {path}: expected a mapping of keys to values")
+    try:
+        return scenario_from_mapping(data, base)
+    except ValueError as err:
+        raise ValueError(f"scenario file {path}: {err}") from None
