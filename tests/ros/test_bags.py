@@ -1,0 +1,164 @@
+"""Bags: record real topics, read them back with two independent readers, survive SIGTERM,
+and echo every project message type from a live topic.
+
+Readers: rosbags' AnyReader and, independently, the mcap library with mcap-ros2-support,
+both decoding from the schemas embedded in the bag only.
+"""
+import array
+import math
+import signal
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("rclpy")
+import rclpy  # noqa: E402
+from mcap.reader import make_reader  # noqa: E402
+from mcap_ros2.decoder import DecoderFactory  # noqa: E402
+from rosbags.highlevel import AnyReader  # noqa: E402
+
+from rostools import ros_context, spawn, spin_until, stop  # noqa: E402
+from samples import TOPICS, sample_messages  # noqa: E402
+
+pytestmark = pytest.mark.ros
+N_EACH = 5
+
+
+def plain(value):
+    """Nested plain Python (dicts, lists, numbers) of an rclpy, rosbags or mcap_ros2 message."""
+    if hasattr(value, "get_fields_and_field_types"):
+        return {k: plain(getattr(value, k)) for k in value.get_fields_and_field_types()}
+    if hasattr(value, "__dataclass_fields__"):
+        return {k: plain(getattr(value, k)) for k in value.__dataclass_fields__
+                if k != "__msgtype__" and not k.isupper()}  # rosbags lists constants as fields
+    if hasattr(value, "__slots__") and not isinstance(value, (int, float, str)):
+        return {k: plain(getattr(value, k)) for k in value.__slots__}
+    if isinstance(value, (list, tuple, np.ndarray, array.array, bytes, bytearray)):
+        return [plain(v) for v in (value.tolist() if isinstance(value, np.ndarray) else value)]
+    if isinstance(value, (np.integer, np.floating, np.bool_)):
+        return value.item()
+    if isinstance(value, float) and math.isinf(value):
+        return value
+    return value
+
+
+def expected_messages():
+    """(topic, stamp_ns, plain message) for N_EACH messages per type, stamps 1 ms apart."""
+    out = []
+    for k in range(N_EACH):
+        stamp = 1_000_000_000 + k * 1_000_000
+        for msg in sample_messages(stamp_ns=stamp, n_pixels=16):
+            out.append((TOPICS[type(msg).__name__], stamp, msg))
+    return out
+
+
+def record_samples(path, stop_signal=signal.SIGINT, keep_publishing=False):
+    """Record the sample messages on their topics with the recorder process; stop it with stop_signal."""
+    proc = spawn("tti_bringup", "record", "-p", f"output:={path}")
+    msgs = expected_messages()
+    with ros_context() as ctx:
+        node = rclpy.create_node("sample_publisher", context=ctx)
+        pubs = {topic: node.create_publisher(type(m), topic, 100) for topic, _, m in msgs}
+        subscribed = lambda: all(p.get_subscription_count() > 0 for p in pubs.values())  # noqa: E731
+        assert spin_until(subscribed, [node], timeout_s=30), "recorder never subscribed"
+        for topic, _, msg in msgs:
+            pubs[topic].publish(msg)
+        for pub in pubs.values():
+            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
+        if keep_publishing:  # SIGTERM lands while messages still arrive
+            node.create_timer(0.002, lambda: pubs["/uv/rings"].publish(msgs[1][2]))
+            spin_until(lambda: False, [node], timeout_s=0.3)
+            proc.send_signal(stop_signal)
+            spin_until(lambda: proc.poll() is not None, [node], timeout_s=10)
+        node.destroy_node()
+    code, _, err = stop(proc, stop_signal)
+    assert code == 0, err
+    return msgs
+
+
+def by_topic(items):
+    grouped = {}
+    for topic, stamp, value in items:
+        grouped.setdefault(topic, []).append((stamp, value))
+    return grouped
+
+
+def read_rosbags(path):
+    items = []
+    with AnyReader([path]) as reader:
+        for conn, _log_ns, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            items.append((conn.topic, msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, plain(msg)))
+    return items
+
+
+def read_mcap(path):
+    items = []
+    (mcap_file,) = path.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _schema, channel, _message, msg in reader.iter_decoded_messages():
+            items.append((channel.topic, msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, plain(msg)))
+    return items
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rec") / "bag"
+    return path, record_samples(path)
+
+
+@pytest.mark.parametrize("reader", [read_rosbags, read_mcap], ids=["rosbags", "mcap"])
+def test_every_message_stamp_and_field_reads_back(recorded, reader):
+    path, sent = recorded
+    got = by_topic(reader(path))
+    want = by_topic((t, s, plain(m)) for t, s, m in sent)
+    for topic, items in want.items():
+        assert got.get(topic) == items, topic  # same messages, same order, every field
+
+
+def test_metadata_is_rosbag2_jazzy_mcap(recorded):
+    path, _ = recorded
+    info = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap" and info["ros_distro"] == "jazzy"
+    topics = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
+    for topic in TOPICS.values():
+        meta = topics[topic]["topic_metadata"]
+        assert topics[topic]["message_count"] == N_EACH
+        assert meta["serialization_format"] == "cdr" and meta["type_description_hash"].startswith("RIHS01_")
+        assert isinstance(meta["offered_qos_profiles"], list) and meta["offered_qos_profiles"][0]["reliability"] == "reliable"
+    assert (path / info["relative_file_paths"][0]).is_file()
+
+
+def test_chunks_are_compressed(recorded):
+    path, _ = recorded
+    (mcap_file,) = path.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary.chunk_indexes and all(c.compression == "zstd" for c in summary.chunk_indexes)
+
+
+def test_sigterm_mid_run_leaves_a_bag_both_readers_open(tmp_path):
+    path = tmp_path / "bag"
+    record_samples(path, stop_signal=signal.SIGTERM, keep_publishing=True)
+    from_rosbags, from_mcap = read_rosbags(path), read_mcap(path)
+    assert len(from_rosbags) == len(from_mcap) >= N_EACH * len(TOPICS)
+
+
+@pytest.mark.parametrize("type_name", list(TOPICS))
+def test_echo_prints_a_live_message_of_each_type(type_name):
+    msg = next(m for m in sample_messages(n_pixels=8) if type(m).__name__ == type_name)
+    topic = TOPICS[type_name]
+    with ros_context() as ctx:
+        node = rclpy.create_node("echo_source", context=ctx)
+        pub = node.create_publisher(type(msg), topic, 10)
+        node.create_timer(0.05, lambda: pub.publish(msg))
+        proc = spawn("tti_bringup", "echo", args=(topic, "--once", "--truncate-length", "100000"))
+        spin_until(lambda: proc.poll() is not None, [node], timeout_s=30)
+        node.destroy_node()
+    code, out, err = stop(proc)
+    assert code == 0, err
+    docs = [d for d in yaml.safe_load_all(out) if d is not None]
+    assert len(docs) == 1
+    assert docs[0] == plain(msg)

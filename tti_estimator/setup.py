@@ -1,0 +1,28 @@
+from glob import glob
+
+from setuptools import setup
+
+PACKAGE = "tti_estimator"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=[PACKAGE],
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="TTI maintainers",
+    maintainer_email="tti-maintainers@example.org",
+    description="TTI estimator nodes of the TTI suite.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "param_match = tti_estimator.param_match:main",
+            "curve_fit = tti_estimator.curve_fit:main",
+        ],
+    },
+)

@@ -1,0 +1,104 @@
+"""What the window estimators (param_match, curve_fit) share: a RingSums stream in, a sliding
+window of it, and an estimate with its confidence out for each window that is due.
+
+A window is continuous frames or bins (tti_core.streams.SlidingWindow): a gap, a duplicate or
+a stamp that goes backwards (a replay loop) resets it, with one log line and a /diagnostics
+warning (DESIGN 9). Malformed messages are counted and skipped. Estimates are stamped with the
+window's last frame; an estimate is published whether valid or not, its status saying which.
+"""
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from typing import Sequence
+
+import numpy as np
+from rclpy.node import Node
+
+from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.streams import Push, SlidingWindow
+from tti_msgs.msg import RingSums, TtiConfidence
+from tti_msgs.msg import TtiEstimate as TtiEstimateMsg
+from tti_ros import qos
+from tti_ros.conversions import BadMessage, RingBin, estimate_to_msgs, msg_to_ring_bin
+from tti_ros.diagnostics import Diagnostics
+from tti_ros.parameters import Param, declare_parameters
+
+COMMON_PARAMS = [
+    Param("qos_reliability", "reliable", "reliability of the input subscription", choices=tuple(qos.RELIABILITY)),
+]
+
+
+class WindowEstimatorNode(Node, ABC):
+    """Subscribe input_topic, keep a window of `self.p.window_length` items, publish
+    /tti/<family>/{estimate,confidence}. Subclasses declare window_length among their params."""
+
+    def __init__(self, name: str, family: str, input_topic: str, n_rings: int, params: Sequence[Param]):
+        super().__init__(name)
+        self.p = declare_parameters(self, list(params) + COMMON_PARAMS)
+        self.family = family
+        self.n_rings = n_rings
+        window_length = self.p.window_length
+        reliability = self.p.qos_reliability
+        self.window = SlidingWindow(window_length)
+        self.diag = Diagnostics(self)
+        self._saturated: list[bool] = []
+        self.est_pub = self.create_publisher(TtiEstimateMsg, f"/tti/{family}/estimate", qos.profile("estimates"))
+        self.conf_pub = self.create_publisher(TtiConfidence, f"/tti/{family}/confidence", qos.profile("estimates"))
+        sums_qos = qos.profile("sums", reliability)
+        self.create_subscription(RingSums, input_topic, self._on_sums, sums_qos)
+        self.get_logger().info(f"{input_topic} ({qos.describe(sums_qos)}) -> /tti/{family}/estimate, "
+                               f"window of {window_length}")
+
+    @property
+    @abstractmethod
+    def method_name(self) -> str:
+        """The estimator's method label, e.g. 'param_match/poisson'."""
+
+    @abstractmethod
+    def due(self, item: RingBin) -> bool:
+        """Whether a full window ending with this item gets an estimate."""
+
+    @abstractmethod
+    def estimate(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> TtiEstimate:
+        """The estimator on a full window (sums (window, rings), end stamps, item duration)."""
+
+    def _on_sums(self, msg: RingSums) -> None:
+        try:
+            item = msg_to_ring_bin(msg)
+            if len(item.sums) != self.n_rings:
+                raise BadMessage(f"{len(item.sums)} rings, expected {self.n_rings}")
+        except BadMessage as err:
+            self.window.clear()
+            self.diag.problem("bad_message", f"skipped a malformed RingSums ({err}); window reset")
+            return
+        if item.status != RingSums.STATUS_OK:
+            self.window.clear()
+            self.diag.problem("no_source", f"sums with status {item.status} (no source or incomplete); window reset")
+            return
+        verdict = self.window.push(item.first_frame_index, item.last_frame_index, item.stamp_ns,
+                                   int(round(item.integration_time_s * 1e9)), item.sums)
+        if verdict is not Push.APPENDED:
+            self._saturated.clear()
+            self.diag.problem("window_reset", f"window reset at frame {item.first_frame_index}: {verdict.value}")
+        self._saturated = (self._saturated + [item.saturated])[-self.window.length:]
+        if self.window.full and self.due(item):
+            self._publish(item)
+
+    def _publish(self, item: RingBin) -> None:
+        start = time.process_time()
+        if any(self._saturated):
+            est = invalid(self.method_name, Status.SATURATED, "saturated pixels in the window: counts biased low")
+        else:
+            est = self.estimate(self.window.values(), self.window.stamps_ns(), item.integration_time_s)
+        est = est.with_compute_time(time.process_time() - start)
+        e_msg, c_msg = estimate_to_msgs(est, item.stamp_ns, self.window.start_stamp_ns, len(self.window))
+        self.est_pub.publish(e_msg)
+        self.conf_pub.publish(c_msg)
+        self.diag.counters["estimates"] += 1
+        self.diag.values["last_tti_s"] = f"{est.tti_s:.3f}"
+        self.diag.values["last_compute_ms"] = f"{est.compute_time_s * 1e3:.2f}"
+        if est.valid:
+            self.diag.ok(f"{est.method}: tti {est.tti_s:.2f} s")
+        else:
+            self.diag.problem(f"status_{est.status.name.lower()}", f"{est.method}: no estimate ({est.message})")
