@@ -1,0 +1,206 @@
+"""The thesis's Newton-Raphson log fit (chapter 4): derivatives, eq. 4.28, recovery, aborts, MC."""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from curve_fit_cases import FRAME_PERIOD_S, NOISE_FREE_CASES, STAMPS_S, GrowthCase, bad_windows, draw_case
+
+from tti_core import curve_fit_thesis
+from tti_core.curve_fit_thesis import (fit_thesis, local_average, log_data, log_fit_cost,
+                                       log_fit_derivatives, two_parameter_fit)
+from tti_core.curve_fit_window import model_times_s
+from tti_core.estimate import ConfidenceKind, Status
+
+T_MODEL_S = model_times_s(STAMPS_S, FRAME_PERIOD_S)
+
+
+def noisy_log_window(seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Log data of a Poisson window and parameters near (not at) its optimum."""
+    case = GrowthCase(2.5, -1.2, 300.0)
+    w = log_data(np.random.default_rng(seed).poisson(case.means()).astype(float))
+    return w, two_parameter_fit(2.8, T_MODEL_S, w)
+
+
+def finite_difference_hessian(p: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Central differences of the analytic gradient."""
+    columns = []
+    for j in range(3):
+        h = np.zeros(3)
+        h[j] = 1e-6 * max(1.0, abs(p[j]))
+        columns.append((log_fit_derivatives(p + h, T_MODEL_S, w)[0]
+                        - log_fit_derivatives(p - h, T_MODEL_S, w)[0]) / (2 * h[j]))
+    return np.array(columns).T
+
+
+def printed_dg_4_28(p: np.ndarray, t: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Eq. 4.28 exactly as printed, with its "c1" read as ln c1 and its j[i] as the data w[i]."""
+    c1, c2, c3 = p
+    tau, n = c3 - t, t.size
+    d13 = -n * c2 - 2 * np.sum(1 / tau)
+    d23 = 2 * c2 * tau.sum() + 2 * np.log(tau).sum() - n * c1 + n + w.sum()
+    d33 = (n * c2**2 + 2 * c2 * np.sum(1 / tau) + (4 + 2 * c1) * np.sum(tau**-2)
+           - 4 * np.sum(np.log(tau) / tau**2) - 2 * np.sum(w / tau**2))
+    return np.array([[n, -tau.sum(), d13], [-tau.sum(), np.sum(tau**2), d23], [d13, d23, d33]])
+
+
+def test_gradient_matches_finite_differences():
+    w, p = noisy_log_window()
+    numeric = [(log_fit_cost(p + h, T_MODEL_S, w) - log_fit_cost(p - h, T_MODEL_S, w)) / (2 * h.max())
+               for h in np.diag(1e-6 * np.maximum(1.0, np.abs(p)))]
+    np.testing.assert_allclose(log_fit_derivatives(p, T_MODEL_S, w)[0], numeric, rtol=1e-6, atol=1e-6)
+
+
+def test_hessian_matches_finite_differences():
+    w, p = noisy_log_window()
+    np.testing.assert_allclose(log_fit_derivatives(p, T_MODEL_S, w)[1], finite_difference_hessian(p, w),
+                               rtol=1e-6, atol=1e-4)
+
+
+def test_printed_eq_4_28_is_wrong_where_documented():
+    """As printed (c2 = -k v, eq. 4.11) eq. 4.28 is off in the (1,2), (1,3), (2,3), (3,3) entries."""
+    w, p = noisy_log_window()
+    hessian = log_fit_derivatives(p, T_MODEL_S, w)[1]
+    agrees = np.isclose(printed_dg_4_28(p, T_MODEL_S, w), hessian / 2, rtol=1e-9)
+    assert agrees.tolist() == [[True, False, False], [False, True, False], [False, False, False]]
+
+
+def test_printed_eq_4_28_is_half_the_hessian_for_c2_equal_kv_but_for_n_in_place_of_2n():
+    w, p = noisy_log_window()
+    hessian = log_fit_derivatives(p, T_MODEL_S, w)[1]
+    flip = np.diag([1.0, -1.0, 1.0])  # the print's c2 is +k v: d/d(-c2) flips row and column 2
+    printed = flip @ printed_dg_4_28(p * np.diag(flip), T_MODEL_S, w) @ flip
+    typo = np.zeros((3, 3))
+    typo[1, 2] = typo[2, 1] = -T_MODEL_S.size  # the printed "+ n" of entry (2,3) should be "+ 2n"
+    np.testing.assert_allclose(2 * (printed + typo), hessian, rtol=1e-9)
+
+
+def test_printed_scaling_with_eq_4_23_gradient_doubles_the_step_and_never_converges():
+    """Dg of eq. 4.28 is H/2; with g = grad eps (eq. 4.23) each step is twice Newton's."""
+    case = GrowthCase(2.0, -1.0, 100.0)
+    w = np.log(case.means())
+    p = np.array([*two_parameter_fit(2.0, T_MODEL_S, w)[:2], 2.0]) + [1e-4, 1e-4, 1e-4]
+    for _ in range(20):
+        gradient, hessian = log_fit_derivatives(p, T_MODEL_S, w)
+        p = p - np.linalg.solve(hessian / 2, gradient)
+    assert abs(p[2] - 2.0) > 5e-5  # reflected through the optimum, not converging to it
+
+
+@pytest.mark.parametrize("case", NOISE_FREE_CASES, ids=str)
+def test_noise_free_recovery(case):
+    """From a guess within its basin (5 % off), with a tight tolerance and no averaging."""
+    est = fit_thesis(case.means(), STAMPS_S, c3_guess_s=1.05 * case.tti_s, tolerance=1e-14,
+                     local_average_below=0.0, max_iterations=100)
+    assert est.status is Status.OK, est.message
+    assert abs(est.tti_s / case.tti_s - 1) < 1e-6
+
+
+def test_noise_free_recovery_with_thesis_settings():
+    """Tolerance 1e-5 on |eps_i+1 - eps_i| (4.3.4.3) stops early on this flat ridge; averaging
+    below 50 counts/frame biases a curved trend: both within 2 % here, far below the noise."""
+    case = GrowthCase(2.0, -1.0, 100.0)
+    est = fit_thesis(case.means(), STAMPS_S)
+    assert est.status is Status.OK
+    assert abs(est.tti_s / case.tti_s - 1) < 0.02
+
+
+def test_zeta_divides_the_estimate_and_its_uncertainty():
+    y = np.random.default_rng(1).poisson(GrowthCase(2.0, -1.0, 300.0).means())
+    plain, corrected = fit_thesis(y, STAMPS_S), fit_thesis(y, STAMPS_S, zeta=1.07)
+    assert corrected.tti_s == pytest.approx(plain.tti_s / 1.07, rel=1e-12)
+    assert corrected.standard_error_s == pytest.approx(plain.standard_error_s / 1.07, rel=1e-12)
+
+
+def test_estimate_fields():
+    y = np.random.default_rng(2).poisson(GrowthCase(2.0, -1.0, 300.0).means())
+    est = fit_thesis(y, STAMPS_S)
+    assert est.status is Status.OK and est.valid and est.method == "curve_fit/thesis"
+    assert est.interval_lower_s < est.tti_s < est.interval_upper_s and est.interval_level == 0.90
+    assert 0.0 <= est.confidence <= 1.0 and est.confidence_kind is ConfidenceKind.POSTERIOR_20PCT
+    assert est.fit_cost > 0 and est.iterations >= 1
+
+
+def test_diverges_from_a_guess_far_off():
+    est = fit_thesis(GrowthCase(2.0, -1.0, 100.0).means(), STAMPS_S, c3_guess_s=8.0)
+    assert est.status is Status.DIVERGED and not est.valid
+    assert "4.3.4.2" in est.message or "behind" in est.message
+
+
+def test_out_of_iterations():
+    est = fit_thesis(GrowthCase(2.0, -1.0, 100.0).means(), STAMPS_S, c3_guess_s=2.2, max_iterations=1)
+    assert est.status is Status.MAX_ITERATIONS and est.iterations == 1
+
+
+def test_singular_hessian_aborts(monkeypatch):
+    monkeypatch.setattr(curve_fit_thesis, "SINGULAR_CONDITION", 1.0)
+    est = fit_thesis(GrowthCase(2.0, -1.0, 100.0).means(), STAMPS_S)
+    assert est.status is Status.SINGULAR and est.iterations == 1
+
+
+def test_local_average_smooths_only_low_frames_with_centred_windows():
+    counts = np.concatenate([np.full(30, 10.0), np.full(30, 100.0)])
+    t = np.arange(60.0)
+    values, times, frames = local_average(counts, t, below=50.0)
+    assert frames.tolist()[:6] == [1, 3, 5, 7, 9, 11] and frames[-1] == 1  # shrinks at the ends
+    np.testing.assert_array_equal(times, t)  # centred windows keep evenly spaced times
+    assert np.all(values[:24] == 10.0) and np.all(values[36:] == 100.0)
+    assert np.all(frames[36:] == 1)  # local mean >= 50: untouched
+    assert values[27] == pytest.approx((8 * 10 + 3 * 100) / 11)  # mean 34.5 < 50: averaged
+
+
+def test_log_replaces_zeros_by_half_a_count_per_window():
+    np.testing.assert_allclose(log_data(np.array([0.0, 0.0, 0.2]), np.array([1, 11, 1])),
+                               np.log([0.5, 0.5 / 11, 0.2]))
+
+
+@pytest.mark.parametrize("name, counts, t_s, status", bad_windows(), ids=[b[0] for b in bad_windows()])
+def test_bad_data_gives_an_invalid_estimate_without_warnings(name, counts, t_s, status):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        est = fit_thesis(counts, t_s)
+    assert est.status is status and not est.valid and est.message
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"zeta": 0.0}, "zeta = 0 is out of range: accepted 0 < zeta"),
+    ({"tolerance": -1e-5}, "tolerance = -1e-05 is out of range: accepted 0 < tolerance"),
+    ({"max_iterations": 0}, "max_iterations = 0 is out of range: accepted 1 <= max_iterations"),
+    ({"frame_period_s": 0.0}, "frame_period_s = 0 is out of range: accepted 0 < frame_period_s s"),
+    ({"c3_guess_s": -2.0}, "c3_guess_s = -2 is out of range: accepted 0 < c3_guess_s s"),
+    ({"local_average_below": -1.0}, "local_average_below = -1 is out of range"),
+])
+def test_bad_parameters_raise_with_exact_messages(kwargs, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        fit_thesis(GrowthCase(2.0, -1.0, 100.0).means(), STAMPS_S, **kwargs)
+
+
+def convergence_runs(runs: int, seed: int) -> tuple[float, np.ndarray]:
+    """Seeded Poisson windows of draw_case: converged fraction and relative errors of converged runs."""
+    rng = np.random.default_rng(seed)
+    errors = []
+    for _ in range(runs):
+        case = draw_case(rng)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            est = fit_thesis(rng.poisson(case.means()), STAMPS_S)
+        if est.valid:
+            errors.append(est.tti_s / case.tti_s - 1)
+    return len(errors) / runs, np.array(errors)
+
+
+def check_convergence(runs: int, seed: int):
+    converged, errors = convergence_runs(runs, seed)
+    print(f"\nthesis fitter: converged {converged:.3f} of {runs} runs (TTI 2-6 s, 10-1000 counts), "
+          f"median |relative error| of converged {np.median(np.abs(errors)):.3f}")
+    assert 0.05 < converged < 0.9  # the thesis's failure to converge (table 4.1) is reproduced
+    assert np.median(np.abs(errors)) < 0.5
+
+
+def test_convergence_fraction_small():
+    check_convergence(runs=100, seed=11)
+
+
+@pytest.mark.slow
+def test_convergence_fraction():
+    check_convergence(runs=2000, seed=12)
