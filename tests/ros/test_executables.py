@@ -30,6 +30,8 @@ def start_arguments(tmp_path):
         ("tti_bringup", "record"): ("record", ["-p", f"output:={tmp_path / 'bag'}"], ()),
         ("tti_bringup", "echo"): ("echo", [], ("/rosout", "--timeout", "30")),
         ("tti_bringup", "play"): ("play", ["-p", f"bag:={tmp_path / 'bag'}", "-p", "start_delay_s:=30.0"], ()),
+        ("tti_estimator", "curve_fit"): ("curve_fit", ["-p", "method:=thesis"], ()),
+        ("tti_estimator", "param_match"): ("param_match", ["-p", "method:=thesis"], ()),
     }
 
 
