@@ -1,12 +1,15 @@
 """Synthetic windows of the eq. 4.12 form and bad windows, shared by the curve-fit tests."""
 from __future__ import annotations
 
+import warnings
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 
 from tti_core.curve_fit_window import model_counts, model_times_s
-from tti_core.estimate import Status
+from tti_core.estimate import Status, TtiEstimate
 
 FRAME_PERIOD_S = 0.01
 N_FRAMES = 200
@@ -40,6 +43,22 @@ def draw_case(rng: np.random.Generator) -> GrowthCase:
     return GrowthCase(rng.uniform(2.0, 6.0), -k_per_m * v_mps, 10 ** rng.uniform(1.0, 3.0))
 
 
+def fit_quietly(fitter: Callable[..., TtiEstimate], counts, t_s, **kwargs) -> TtiEstimate:
+    """fitter(counts, t_s, **kwargs) with every warning raised as an error."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        return fitter(counts, t_s, **kwargs)
+
+
+def seeded_fits(fitter: Callable[..., TtiEstimate], runs: int, seed: int,
+                **kwargs) -> Iterator[tuple[GrowthCase, TtiEstimate]]:
+    """(case, estimate) of `runs` seeded Poisson windows of draw_case, warnings as errors."""
+    rng = np.random.default_rng(seed)
+    for _ in range(runs):
+        case = draw_case(rng)
+        yield case, fit_quietly(fitter, rng.poisson(case.means()), STAMPS_S, **kwargs)
+
+
 def bad_windows() -> list[tuple[str, object, object, Status]]:
     """(name, counts, t_s, expected status) for every kind of bad data the fitters must refuse."""
     good = GrowthCase(2.0, -1.0, 100.0).means()
@@ -60,3 +79,14 @@ def bad_windows() -> list[tuple[str, object, object, Status]]:
         ("all zero", np.zeros(N_FRAMES), STAMPS_S, Status.NO_SIGNAL),
         ("flat", np.full(N_FRAMES, 40.0), STAMPS_S, Status.NO_SIGNAL),
     ]
+
+
+#: Parametrizes a test over bad_windows() as (name, counts, t_s, status).
+bad_window_cases = pytest.mark.parametrize("name, counts, t_s, status", bad_windows(),
+                                           ids=[bad[0] for bad in bad_windows()])
+
+
+def check_bad_window(fitter: Callable[..., TtiEstimate], counts, t_s, status: Status):
+    """The fitter returns an invalid estimate with `status` and a message: no raise, no warning."""
+    est = fit_quietly(fitter, counts, t_s)
+    assert est.status is status and not est.valid and est.message

@@ -2,11 +2,11 @@
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pytest
-from curve_fit_cases import FRAME_PERIOD_S, NOISE_FREE_CASES, STAMPS_S, GrowthCase, bad_windows, draw_case
+from curve_fit_cases import (FRAME_PERIOD_S, NOISE_FREE_CASES, STAMPS_S, GrowthCase, bad_window_cases,
+                             check_bad_window, seeded_fits)
 from scipy.optimize import minimize
 from scipy.stats import binom
 
@@ -126,12 +126,9 @@ def test_c2_clipping_holds_c2_on_its_bound():
     assert abs(clipped.tti_s / 3.0 - 1) > 0.01
 
 
-@pytest.mark.parametrize("name, counts, t_s, status", bad_windows(), ids=[b[0] for b in bad_windows()])
+@bad_window_cases
 def test_bad_data_gives_an_invalid_estimate_without_warnings(name, counts, t_s, status):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        est = fit_profile(counts, t_s)
-    assert est.status is status and not est.valid and est.message
+    check_bad_window(fit_profile, counts, t_s, status)
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -148,17 +145,11 @@ def test_bad_parameters_raise_with_exact_messages(kwargs, message):
 
 
 def monte_carlo(runs: int, seed: int) -> dict[str, np.ndarray]:
-    """Seeded Poisson windows of draw_case through fit_profile, with warnings as errors."""
-    rng = np.random.default_rng(seed)
-    rows = []
-    for _ in range(runs):
-        case = draw_case(rng)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            est = fit_profile(rng.poisson(case.means()), STAMPS_S, level=LEVEL)
-        rows.append((est.valid, est.interval_lower_s <= case.tti_s <= est.interval_upper_s,
-                     math.isfinite(est.interval_upper_s), est.confidence,
-                     abs(case.tti_s - est.tti_s) <= 0.2 * est.tti_s))
+    """Per run: estimate given, interval covers, interval two-sided, confidence, within 20 %."""
+    rows = [(est.valid, est.interval_lower_s <= case.tti_s <= est.interval_upper_s,
+             math.isfinite(est.interval_upper_s), est.confidence,
+             abs(case.tti_s - est.tti_s) <= 0.2 * est.tti_s)
+            for case, est in seeded_fits(fit_profile, runs, seed, level=LEVEL)]
     names = ("valid", "covered", "two_sided", "confidence", "within_20pct")
     return dict(zip(names, map(np.array, zip(*rows))))
 

@@ -1,11 +1,10 @@
 """The thesis's Newton-Raphson log fit (chapter 4): derivatives, eq. 4.28, recovery, aborts, MC."""
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
-from curve_fit_cases import FRAME_PERIOD_S, NOISE_FREE_CASES, STAMPS_S, GrowthCase, bad_windows, draw_case
+from curve_fit_cases import (FRAME_PERIOD_S, NOISE_FREE_CASES, STAMPS_S, GrowthCase, bad_window_cases,
+                             check_bad_window, seeded_fits)
 
 from tti_core import curve_fit_thesis
 from tti_core.curve_fit_thesis import (fit_thesis, local_average, log_data, log_fit_cost,
@@ -154,12 +153,9 @@ def test_log_replaces_zeros_by_half_a_count_per_window():
                                np.log([0.5, 0.5 / 11, 0.2]))
 
 
-@pytest.mark.parametrize("name, counts, t_s, status", bad_windows(), ids=[b[0] for b in bad_windows()])
+@bad_window_cases
 def test_bad_data_gives_an_invalid_estimate_without_warnings(name, counts, t_s, status):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        est = fit_thesis(counts, t_s)
-    assert est.status is status and not est.valid and est.message
+    check_bad_window(fit_thesis, counts, t_s, status)
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -176,16 +172,8 @@ def test_bad_parameters_raise_with_exact_messages(kwargs, message):
 
 
 def convergence_runs(runs: int, seed: int) -> tuple[float, np.ndarray]:
-    """Seeded Poisson windows of draw_case: converged fraction and relative errors of converged runs."""
-    rng = np.random.default_rng(seed)
-    errors = []
-    for _ in range(runs):
-        case = draw_case(rng)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            est = fit_thesis(rng.poisson(case.means()), STAMPS_S)
-        if est.valid:
-            errors.append(est.tti_s / case.tti_s - 1)
+    """Converged fraction of seeded windows of draw_case, and the relative errors of those."""
+    errors = [est.tti_s / case.tti_s - 1 for case, est in seeded_fits(fit_thesis, runs, seed) if est.valid]
     return len(errors) / runs, np.array(errors)
 
 
