@@ -96,7 +96,8 @@ def check_cell(cell_key, runs, seed):
     assert_poisson_no_worse(cell, "thesis")
     assert_poisson_no_worse(cell, "thesis_exhaustive")
     assert_coverage(cell)
-    assert abs(cell.rms("poisson") / cell.standard_error_s.mean() - 1.0) <= 4.0 / np.sqrt(2 * runs)
+    spread = cell.errors["poisson"].std(ddof=1)  # the posterior sd speaks of the spread, not of the bias
+    assert abs(spread / np.sqrt(np.mean(cell.standard_error_s**2)) - 1.0) <= 4.0 / np.sqrt(2 * runs)
 
 
 @pytest.mark.parametrize("cell_key", list(TOY_CELLS))
