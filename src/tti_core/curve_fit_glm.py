@@ -24,9 +24,10 @@ from scipy.special import xlogy
 #: Newton/Fisher steps at most per solve, step halvings at most per step.
 MAX_STEPS = 60
 MAX_HALVINGS = 30
-#: Take a last step unchecked and stop once every row's predicted nll drop is below half this:
-#: the step after that would change ln c1 and c2 by less than about 1e-12.
-DECREMENT_TOLERANCE = 1e-12
+#: Once every row's Newton decrement g.d (twice the predicted nll drop) is below this, take that
+#: last step unchecked and stop. Measured against solves run to 1e-20 (50 windows x 52 TTIs,
+#: background 0 and 2): ln c1 and c2 within 5e-6, nll within 2e-9.
+DECREMENT_TOLERANCE = 1e-8
 
 
 @dataclass(frozen=True)
@@ -144,8 +145,9 @@ class PoissonGrowthGlm:
     def score(self, fit: GlmFit) -> np.ndarray:
         """Profile score d nll_p / dT per row: the partial derivative at the inner optimum
         (envelope theorem; also with c2 held on a bound, which does not depend on T)."""
-        _, deta_dt, u, _ = self._derivatives(fit)
-        return (u * deta_dt).sum(axis=1)
+        tau, _, signal, mu = self._terms(fit.tti_s, fit.ln_c1, fit.c2_per_s)
+        u = signal - self.counts * signal / mu if self.background else signal - self.counts
+        return np.einsum("ij,ij->i", u, fit.c2_per_s[:, None] - 2.0 / tau)
 
     def information(self, fit: GlmFit, c2_free: bool = True) -> np.ndarray:
         """Observed profile information d2 nll_p / dT2 per row: the Schur complement of the

@@ -43,9 +43,10 @@ METHOD = "curve_fit/profile"
 GRID_RATIO = 1.15
 #: Half-width of the confidence window, relative to tti_s (thesis 5.2.3's 20 % rule of thumb).
 CONFIDENCE_BAND = 0.2
-#: Inner tolerance (Newton decrement, nll units) of the scan: its deviances, good to about 1e-6,
-#: serve the interval and the confidence; the optimum's fits use DECREMENT_TOLERANCE.
-SCAN_TOLERANCE = 1e-6
+#: Inner tolerance (Newton decrement, nll units) of the scan: its deviances, good to 5e-5
+#: (measured as for DECREMENT_TOLERANCE), serve the interval ends and the confidence; the
+#: refinement's fits use DECREMENT_TOLERANCE.
+SCAN_TOLERANCE = 1e-4
 
 
 class _Profile:
@@ -73,18 +74,18 @@ class _Profile:
         return fit, held
 
     def at(self, tti_s: float) -> tuple[GlmFit, bool]:
-        """Exact inner optimum at one TTI, started from (ln c1, c2) interpolated linearly in T
-        between the nearest TTIs fitted so far on either side (the scan's and exact ones)."""
+        """Exact inner optimum at one TTI, warm-started from the latest exact fit (the refinement
+        closes in on one point) or, before any, from the scan interpolated linearly in T."""
         for seen_s, fit, held in self._exact:
             if seen_s == tti_s:
                 return fit, held
-        known = [self.scan] + [fit for _, fit, _ in self._exact]
-        t_known = np.concatenate([fit.tti_s for fit in known])
-        order = np.argsort(t_known)
-        t_known = t_known[order]
-        ln_c1 = np.interp(tti_s, t_known, np.concatenate([fit.ln_c1 for fit in known])[order])
-        c2 = np.interp(tti_s, t_known, np.concatenate([fit.c2_per_s for fit in known])[order])
-        fit, held = self.fit(np.array([tti_s]), np.array([ln_c1]), np.array([c2]))
+        if self._exact:
+            start = self._exact[-1][1]
+            ln_c1, c2 = start.ln_c1, start.c2_per_s
+        else:
+            ln_c1 = np.interp([tti_s], self.scan.tti_s, self.scan.ln_c1)
+            c2 = np.interp([tti_s], self.scan.tti_s, self.scan.c2_per_s)
+        fit, held = self.fit(np.array([tti_s]), ln_c1, c2)
         self._exact.append((tti_s, fit, bool(held[0])))
         return fit, bool(held[0])
 
@@ -99,7 +100,7 @@ def _check_bounds(name: str, bounds, low=None, high=None, unit="") -> tuple[floa
 def _posterior_band_mass(ln_t: np.ndarray, drop: np.ndarray, centre: float) -> float:
     """Share of exp(-drop) over ln_t within ln(centre (1 +- band)); drop piecewise linear in ln_t."""
     edges = np.log(centre * np.array([1.0 - CONFIDENCE_BAND, 1.0 + CONFIDENCE_BAND]))
-    knots = np.union1d(ln_t, edges[(edges > ln_t[0]) & (edges < ln_t[-1])])
+    knots = np.sort(np.concatenate([ln_t, np.clip(edges, ln_t[0], ln_t[-1])]))
     d = np.interp(knots, ln_t, drop)
     width, d0, d1 = np.diff(knots), d[:-1], d[1:]
     rise = d1 - d0
@@ -156,10 +157,8 @@ def _interval_end(profile: _Profile, deviance: np.ndarray, critical: float, tti_
 
 def _confidence(grid_s: np.ndarray, deviance: np.ndarray, tti_s: float) -> float:
     """P(|TTI - tti_s| <= 0.2 tti_s) under the normalised profile likelihood, flat in ln T."""
-    order = np.argsort(np.append(grid_s, tti_s))
-    ln_t = np.log(np.append(grid_s, tti_s))[order]
-    drop = np.append(deviance / 2.0, 0.0)[order]
-    return _posterior_band_mass(ln_t, drop, tti_s)
+    at = int(np.searchsorted(grid_s, tti_s))
+    return _posterior_band_mass(np.log(np.insert(grid_s, at, tti_s)), np.insert(deviance / 2.0, at, 0.0), tti_s)
 
 
 def fit_profile(counts, t_s, *, frame_period_s: float = 0.01, background_per_frame: float = 0.0,
