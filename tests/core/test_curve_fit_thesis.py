@@ -171,16 +171,29 @@ def test_bad_parameters_raise_with_exact_messages(kwargs, message):
         fit_thesis(GrowthCase(2.0, -1.0, 100.0).means(), STAMPS_S, **kwargs)
 
 
-def convergence_runs(runs: int, seed: int) -> tuple[float, np.ndarray]:
-    """Converged fraction of seeded windows of draw_case, and the relative errors of those."""
-    errors = [est.tti_s / case.tti_s - 1 for case, est in seeded_fits(fit_thesis, runs, seed) if est.valid]
-    return len(errors) / runs, np.array(errors)
+def test_noise_free_basin_is_narrow():
+    """From the two-parameter guess at c3 = factor x truth, thesis settings, no noise."""
+    converged = {factor: sum(fit_thesis(case.means(), STAMPS_S, c3_guess_s=factor * case.tti_s).valid
+                             for case in NOISE_FREE_CASES)
+                 for factor in (0.5, 0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.2, 1.3, 1.5, 2.0)}
+    print("\nthesis fitter, noise-free, converged of 12 by guess / truth: "
+          + ", ".join(f"{factor:g}: {n}" for factor, n in converged.items()))
+    assert converged[0.95] == converged[1.05] == len(NOISE_FREE_CASES)
+    assert converged[1.3] < len(NOISE_FREE_CASES) / 2 and converged[1.5] == 0
+
+
+def convergence_runs(runs: int, seed: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """Converged fraction of seeded windows of draw_case; relative errors and Wald coverage of those."""
+    converged = [(est.tti_s / case.tti_s - 1, est.interval_lower_s <= case.tti_s <= est.interval_upper_s)
+                 for case, est in seeded_fits(fit_thesis, runs, seed) if est.valid]
+    errors, covered = np.array(converged).T
+    return len(converged) / runs, errors, covered
 
 
 def check_convergence(runs: int, seed: int):
-    converged, errors = convergence_runs(runs, seed)
-    print(f"\nthesis fitter: converged {converged:.3f} of {runs} runs (TTI 2-6 s, 10-1000 counts), "
-          f"median |relative error| of converged {np.median(np.abs(errors)):.3f}")
+    converged, errors, covered = convergence_runs(runs, seed)
+    print(f"\nthesis fitter: converged {converged:.3f} of {runs} runs (TTI 2-6 s, 10-1000 counts); of the "
+          f"converged: median |relative error| {np.median(np.abs(errors)):.3f}, 90 % Wald coverage {covered.mean():.3f}")
     assert 0.05 < converged < 0.9  # the thesis's failure to converge (table 4.1) is reproduced
     assert np.median(np.abs(errors)) < 0.5
 
