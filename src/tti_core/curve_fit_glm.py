@@ -109,8 +109,12 @@ class PoissonGrowthGlm:
             return mu.sum(axis=1) - np.log(mu) @ n, r[:, 0, 0], r[:, 1, 0], r[:, 0, 1], r[:, 1, 1], r[:, 2, 1]
 
         nll, *terms = evaluate(ln_c1, c2)
+        done = np.zeros(tti_s.shape, bool)  # rows with no finite direction or no descent left
         for step in range(1, MAX_STEPS + 1):
             d0, d1, decrement = newton_direction(*terms, free)
+            done |= ~np.isfinite(decrement)
+            if done.any():
+                d0, d1, decrement = (np.where(done, 0.0, x) for x in (d0, d1, decrement))
             if decrement.max() < tolerance:  # last step: the quadratic model is near exact
                 ln_c1, c2, nll = ln_c1 - d0, c2 - d1, nll - 0.5 * decrement
                 break
@@ -121,7 +125,8 @@ class PoissonGrowthGlm:
                 if accept.all():
                     break
                 scale = np.where(accept, scale, 0.5 * scale)
-            if not accept.all():  # rows that found no descent stay where they are
+            if not accept.all():  # rows that found no descent stay where they are, for good
+                done |= ~accept
                 scale = np.where(accept, scale, 0.0)
                 trial, *trial_terms = evaluate(ln_c1 - scale * d0, c2 - scale * d1)
             ln_c1, c2, nll, terms = ln_c1 - scale * d0, c2 - scale * d1, trial, trial_terms

@@ -119,8 +119,8 @@ def _refine(profile: _Profile, best: int) -> tuple[float, Status]:
         return float(grid_s[0]), Status.AT_BOUND
     if right >= grid_s.size:
         return float(grid_s[-1]), Status.AT_BOUND
-    if not scan_score[left] < 0 < scan_score[right]:
-        return float(grid_s[best]), Status.OK  # two extrema inside one scan cell: keep the scan's best
+    if not scan_score[left] < 0 < scan_score[right]:  # a flat profile, or two extrema in one cell
+        return float(grid_s[best]), Status.AT_BOUND if best in (0, grid_s.size - 1) else Status.OK
 
     def score(tti_s: float) -> float:  # at the cell's ends the scan's score (its sign) serves
         ends = {grid_s[left]: scan_score[left], grid_s[right]: scan_score[right]}

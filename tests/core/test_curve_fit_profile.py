@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 from curve_fit_cases import (FRAME_PERIOD_S, NOISE_FREE_CASES, STAMPS_S, GrowthCase, bad_window_cases,
-                             check_bad_window, seeded_fits)
+                             check_bad_window, fit_quietly, seeded_fits)
 from scipy.optimize import minimize
 from scipy.stats import binom
 
@@ -113,6 +113,13 @@ def test_growth_faster_than_the_search_allows_ends_on_the_lower_bound():
     est = fit_profile(GrowthCase(0.5, -1.0, 100.0).means(), STAMPS_S, tti_bounds_s=(1.0, 20.0))
     assert est.status is Status.AT_BOUND and est.tti_s == 1.0 and est.valid
     assert est.interval_lower_s == 0.0 and est.message == "optimum on a search bound"
+
+
+def test_background_above_every_count_gives_a_flat_profile_and_still_an_estimate():
+    counts = np.random.default_rng(10).poisson(GrowthCase(4.0, -1.0, 5.0).means() + 50.0)
+    est = fit_quietly(fit_profile, counts, STAMPS_S, background_per_frame=200.0)
+    assert est.valid and est.status is Status.AT_BOUND
+    assert (est.interval_lower_s, est.interval_upper_s) == (0.0, math.inf) and est.confidence < 0.1
 
 
 def test_c2_clipping_holds_c2_on_its_bound():
