@@ -114,6 +114,11 @@ def log_fit_derivatives(params: np.ndarray, t_model_s: np.ndarray,
     return gradient, hessian
 
 
+def _singular(hessian: np.ndarray) -> bool:
+    """Dg not finite, or its condition number above SINGULAR_CONDITION (4.3.4.2)."""
+    return not np.all(np.isfinite(hessian)) or np.linalg.cond(hessian) > SINGULAR_CONDITION
+
+
 def _newton_raphson(p: np.ndarray, t: np.ndarray, w: np.ndarray, tolerance: float,
                     max_iterations: int) -> tuple[Status, np.ndarray, float, int, str]:
     """Iterate eqs. 4.25, 4.26 from p; return (status, params, eps, iterations, message)."""
@@ -122,7 +127,7 @@ def _newton_raphson(p: np.ndarray, t: np.ndarray, w: np.ndarray, tolerance: floa
     step_growths = change_growths = 0
     for iteration in range(1, max_iterations + 1):
         gradient, hessian = log_fit_derivatives(p, t, w)
-        if not np.all(np.isfinite(hessian)) or np.linalg.cond(hessian) > SINGULAR_CONDITION:
+        if _singular(hessian):
             return Status.SINGULAR, p, eps, iteration, "Hessian Dg is singular (4.3.4.2)"
         step = np.linalg.solve(hessian, gradient)
         p_next = p - step  # eq. 4.25
@@ -150,6 +155,8 @@ def _uncertainty(p: np.ndarray, window: FitWindow, t: np.ndarray, w: np.ndarray)
     r = ln_c1 + c2 * tau - 2.0 * np.log(tau) - raw_w
     variance = (r @ r) / (r.size - p.size)
     _, hessian = log_fit_derivatives(p, t, w)
+    if _singular(hessian):
+        return math.nan
     var_c3 = 2.0 * variance * np.linalg.inv(hessian)[2, 2]
     return math.sqrt(var_c3) if var_c3 > 0 else math.nan
 
@@ -168,10 +175,10 @@ def fit_thesis(counts, t_s, *, frame_period_s: float = 0.01, zeta: float = 1.0,
     check_positive("tolerance", tolerance)
     check_int("max_iterations", max_iterations, 1)
     check_range("local_average_below", local_average_below, 0.0, unit="counts")  # 0: never average
+    c3_guess = DEFAULT_C3_GUESS_S if c3_guess_s is None else check_positive("c3_guess_s", c3_guess_s, "s")
     window = prepare_window(METHOD, counts, t_s, frame_period_s)
     if isinstance(window, TtiEstimate):
         return window
-    c3_guess = DEFAULT_C3_GUESS_S if c3_guess_s is None else check_positive("c3_guess_s", c3_guess_s, "s")
     with np.errstate(all="ignore"):
         values, t, frames = local_average(window.counts, window.t_model_s, local_average_below)
         w = log_data(values, frames)
