@@ -126,7 +126,7 @@ def _refine(profile: _Profile, best: int) -> tuple[float, Status]:
         ends = {grid_s[left]: scan_score[left], grid_s[right]: scan_score[right]}
         return float(ends[tti_s]) if tti_s in ends else float(profile.glm.score(profile.at(tti_s)[0])[0])
 
-    return brentq(score, grid_s[left], grid_s[right], xtol=1e-10, rtol=1e-10), Status.OK
+    return brentq(score, grid_s[left], grid_s[right], xtol=1e-9, rtol=1e-8), Status.OK
 
 
 def _interval_end(profile: _Profile, deviance: np.ndarray, critical: float, tti_s: float,
