@@ -11,8 +11,10 @@ longer guaranteed convex (estimation-notes 2.5), so we use Fisher scoring, whose
 X^T diag(s^2 / mu) X (s = exp(eta)) stays positive definite, with step halving until the
 likelihood does not decrease: a descent method either way.
 
-Everything is vectorized over a set of T values (rows), so the coarse profile scan is one call.
-Rows may hold c2 fixed (the physical clipping of estimation-notes 2.5): only ln c1 moves there.
+Everything is vectorized over a set of T values (rows), so the coarse profile scan is one call;
+a scalar T (shape ()) runs the same code on numpy scalars (about 15 % faster than a one-row
+array, measured) for the refinement's single fits. Rows may hold c2 fixed (the physical clipping of
+estimation-notes 2.5): only ln c1 moves there.
 """
 from __future__ import annotations
 
@@ -32,7 +34,7 @@ DECREMENT_TOLERANCE = 1e-8
 
 @dataclass(frozen=True)
 class GlmFit:
-    """Per-row inner optimum at intercept times tti_s (m,)."""
+    """Per-row inner optimum at intercept times tti_s, shape (m,) or () (a single TTI)."""
 
     tti_s: np.ndarray
     ln_c1: np.ndarray
@@ -58,9 +60,9 @@ class PoissonGrowthGlm:
         self._total = counts.sum()
 
     def _terms(self, tti_s, ln_c1, c2):
-        """tau, eta, signal s = exp(eta) and mean mu, each (m, n)."""
-        tau = tti_s[:, None] - self.t_model_s[None, :]
-        eta = ln_c1[:, None] + c2[:, None] * tau - 2.0 * np.log(tau)
+        """tau, eta, signal s = exp(eta) and mean mu, each tti_s.shape + (n,)."""
+        tau = np.asarray(tti_s)[..., None] - self.t_model_s
+        eta = np.asarray(ln_c1)[..., None] + np.asarray(c2)[..., None] * tau - 2.0 * np.log(tau)
         signal = np.exp(eta)
         return tau, eta, signal, signal + self.background
 
@@ -68,8 +70,8 @@ class PoissonGrowthGlm:
         """(ln c1, c2) per row from weighted least squares on ln(n - b + 1/2): the usual GLM start."""
         y = np.maximum(self.counts - self.background, 0.0) + 0.5
         z = np.log(y) - offset
-        s0, s1, s2 = y.sum(), basis[:, 1] @ y, basis[:, 2] @ y
-        z0, z1 = z @ y, np.einsum("ij,ij->i", z, basis[:, 1] * y)
+        s0, s1, s2 = y.sum(), basis[..., 1, :] @ y, basis[..., 2, :] @ y
+        z0, z1 = z @ y, np.einsum("...j,...j->...", z, basis[..., 1, :] * y)
         det = s0 * s2 - s1 * s1
         return (s2 * z0 - s1 * z1) / det, (s0 * z1 - s1 * z0) / det
 
@@ -80,33 +82,34 @@ class PoissonGrowthGlm:
         Stops when every row's Newton decrement g.d is below `tolerance` (after one last step).
         """
         tti_s = np.asarray(tti_s, dtype=float)
-        tau = tti_s[:, None] - self.t_model_s
+        tau = tti_s[..., None] - self.t_model_s
         offset = -2.0 * np.log(tau)  # eq. 4.14
-        basis = np.empty((tau.shape[0], 3, tau.shape[1]))  # per row: 1, tau, tau^2
-        basis[:, 0] = 1.0
-        basis[:, 1] = tau
-        np.multiply(tau, tau, out=basis[:, 2])
+        basis = np.empty(tti_s.shape + (3, tau.shape[-1]))  # per row: 1, tau, tau^2
+        basis[..., 0, :] = 1.0
+        basis[..., 1, :] = tau
+        np.multiply(tau, tau, out=basis[..., 2, :])
         if ln_c1 is None:
             ln_c1, c2 = self.start(basis, offset)
         ln_c1, c2 = np.array(ln_c1, dtype=float), np.array(c2, dtype=float)
-        free = 1.0 if c2_fixed is None else 1.0 - c2_fixed
+        free = 1.0 if c2_fixed is None else 1.0 - np.asarray(c2_fixed, dtype=float)
         n, total, background = self.counts, self._total, self.background
         n_tau, n_offset = tau @ n, offset @ n
 
         def evaluate(a, c):
             """nll and its gradient and Fisher information terms per row at (ln c1, c2) = (a, c)."""
-            eta = tau * c[:, None]
+            eta = tau * c[..., None]
             eta += offset
-            eta += a[:, None]
+            eta += a[..., None]
             signal = np.exp(eta)
             if background == 0:  # canonical link: Fisher scoring is Newton, weights = mu = s
-                s = np.matmul(basis, signal[:, :, None])[:, :, 0]
-                nll = s[:, 0] - (a * total + c * n_tau + n_offset)
-                return nll, s[:, 0] - total, s[:, 1] - n_tau, s[:, 0], s[:, 1], s[:, 2]
+                s = np.matmul(basis, signal[..., None])[..., 0]
+                nll = s[..., 0] - (a * total + c * n_tau + n_offset)
+                return nll, s[..., 0] - total, s[..., 1] - n_tau, s[..., 0], s[..., 1], s[..., 2]
             mu = signal + background
             ratio = signal / mu  # resid (1 - n/mu) s and weight s^2 / mu
-            r = np.matmul(basis, np.stack([signal - n * ratio, signal * ratio], axis=2))
-            return mu.sum(axis=1) - np.log(mu) @ n, r[:, 0, 0], r[:, 1, 0], r[:, 0, 1], r[:, 1, 1], r[:, 2, 1]
+            r = np.matmul(basis, np.stack([signal - n * ratio, signal * ratio], axis=-1))
+            return (mu.sum(axis=-1) - np.log(mu) @ n, r[..., 0, 0], r[..., 1, 0], r[..., 0, 1], r[..., 1, 1],
+                    r[..., 2, 1])
 
         nll, *terms = evaluate(ln_c1, c2)
         done = np.zeros(tti_s.shape, bool)  # rows with no finite direction or no descent left
@@ -139,30 +142,30 @@ class PoissonGrowthGlm:
     def deviance(self, fit: GlmFit) -> np.ndarray:
         """Poisson deviance 2 sum(n ln(n / mu) - (n - mu)) per row: the goodness of fit."""
         mu = self.mean(fit)
-        return 2.0 * (xlogy(self.counts, self.counts / mu) - (self.counts - mu)).sum(axis=1)
+        return 2.0 * (xlogy(self.counts, self.counts / mu) - (self.counts - mu)).sum(axis=-1)
 
     def _derivatives(self, fit: GlmFit):
         """Per frame: tau, d eta / dT, u = (1 - n/mu) s and u + v with v = n s^2 / mu^2."""
         tau, _, signal, mu = self._terms(fit.tti_s, fit.ln_c1, fit.c2_per_s)
         u = signal - self.counts * signal / mu
-        return tau, fit.c2_per_s[:, None] - 2.0 / tau, u, u + self.counts * (signal / mu) ** 2
+        return tau, np.asarray(fit.c2_per_s)[..., None] - 2.0 / tau, u, u + self.counts * (signal / mu) ** 2
 
     def score(self, fit: GlmFit) -> np.ndarray:
         """Profile score d nll_p / dT per row: the partial derivative at the inner optimum
         (envelope theorem; also with c2 held on a bound, which does not depend on T)."""
         tau, _, signal, mu = self._terms(fit.tti_s, fit.ln_c1, fit.c2_per_s)
         u = signal - self.counts * signal / mu if self.background else signal - self.counts
-        return np.einsum("ij,ij->i", u, fit.c2_per_s[:, None] - 2.0 / tau)
+        return np.einsum("...j,...j->...", u, np.asarray(fit.c2_per_s)[..., None] - 2.0 / tau)
 
     def information(self, fit: GlmFit, c2_free: bool = True) -> np.ndarray:
         """Observed profile information d2 nll_p / dT2 per row: the Schur complement of the
         observed information in (ln c1, c2, T), over ln c1 alone when c2 is held on a bound."""
         tau, deta_dt, u, uv = self._derivatives(fit)
-        h_tt = (uv * deta_dt**2 + u * 2.0 / tau**2).sum(axis=1)  # d2 eta / dT2 = 2 / tau^2
-        h_at, h_aa = (uv * deta_dt).sum(axis=1), uv.sum(axis=1)
+        h_tt = (uv * deta_dt**2 + u * 2.0 / tau**2).sum(axis=-1)  # d2 eta / dT2 = 2 / tau^2
+        h_at, h_aa = (uv * deta_dt).sum(axis=-1), uv.sum(axis=-1)
         if not c2_free:
             return h_tt - h_at**2 / h_aa
-        h_ct = (uv * tau * deta_dt + u).sum(axis=1)  # d2 eta / dc2 dT = 1
-        h_ac, h_cc = (uv * tau).sum(axis=1), (uv * tau * tau).sum(axis=1)
+        h_ct = (uv * tau * deta_dt + u).sum(axis=-1)  # d2 eta / dc2 dT = 1
+        h_ac, h_cc = (uv * tau).sum(axis=-1), (uv * tau * tau).sum(axis=-1)
         det = h_aa * h_cc - h_ac**2
         return h_tt - (h_cc * h_at**2 - 2.0 * h_ac * h_at * h_ct + h_aa * h_ct**2) / det

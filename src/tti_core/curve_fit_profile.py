@@ -58,7 +58,7 @@ class _Profile:
         self.evaluations = 0
         self.scan, self._scan_held = self.fit(scan_s, tolerance=SCAN_TOLERANCE)
         self.scan_score = glm.score(self.scan)  # d nll_p / dT at the scan's TTIs
-        self._exact: list[tuple[float, GlmFit, bool]] = []  # one-row fits at full tolerance
+        self._exact: list[tuple[float, GlmFit, bool]] = []  # scalar fits at full tolerance
 
     def fit(self, tti_s, ln_c1=None, c2=None, tolerance=DECREMENT_TOLERANCE) -> tuple[GlmFit, np.ndarray]:
         """Inner optimum per TTI, and which rows hold c2 on a bound."""
@@ -74,8 +74,8 @@ class _Profile:
         return fit, held
 
     def at(self, tti_s: float) -> tuple[GlmFit, bool]:
-        """Exact inner optimum at one TTI, warm-started from the latest exact fit (the refinement
-        closes in on one point) or, before any, from the scan interpolated linearly in T."""
+        """Exact inner optimum at one TTI (a scalar fit), warm-started from the latest exact fit
+        (the refinement closes in on one point) or, before any, from the scan interpolated in T."""
         for seen_s, fit, held in self._exact:
             if seen_s == tti_s:
                 return fit, held
@@ -83,11 +83,11 @@ class _Profile:
             start = self._exact[-1][1]
             ln_c1, c2 = start.ln_c1, start.c2_per_s
         else:
-            ln_c1 = np.interp([tti_s], self.scan.tti_s, self.scan.ln_c1)
-            c2 = np.interp([tti_s], self.scan.tti_s, self.scan.c2_per_s)
-        fit, held = self.fit(np.array([tti_s]), ln_c1, c2)
-        self._exact.append((tti_s, fit, bool(held[0])))
-        return fit, bool(held[0])
+            ln_c1 = np.interp(tti_s, self.scan.tti_s, self.scan.ln_c1)
+            c2 = np.interp(tti_s, self.scan.tti_s, self.scan.c2_per_s)
+        fit, held = self.fit(tti_s, ln_c1, c2)
+        self._exact.append((tti_s, fit, bool(held)))
+        return fit, bool(held)
 
 
 def _check_bounds(name: str, bounds, low=None, high=None, unit="") -> tuple[float, float]:
@@ -124,7 +124,7 @@ def _refine(profile: _Profile, best: int) -> tuple[float, Status]:
 
     def score(tti_s: float) -> float:  # at the cell's ends the scan's score (its sign) serves
         ends = {grid_s[left]: scan_score[left], grid_s[right]: scan_score[right]}
-        return float(ends[tti_s]) if tti_s in ends else float(profile.glm.score(profile.at(tti_s)[0])[0])
+        return float(ends[tti_s]) if tti_s in ends else float(profile.glm.score(profile.at(tti_s)[0]))
 
     return brentq(score, grid_s[left], grid_s[right], xtol=1e-9, rtol=1e-8), Status.OK
 
@@ -184,14 +184,14 @@ def fit_profile(counts, t_s, *, frame_period_s: float = 0.01, background_per_fra
         best = int(np.argmin(profile.scan.nll))
         tti_s, status = _refine(profile, best)
         fit, held = profile.at(tti_s)
-        nll_max = float(fit.nll[0])
-        information = float(glm.information(fit, c2_free=not held)[0])
+        nll_max = float(fit.nll)
+        information = float(glm.information(fit, c2_free=not held))
         deviance = 2.0 * (profile.scan.nll - nll_max)
         critical = float(chdtri(1, 1.0 - level))  # chi2_1 quantile at level
         lower_s = _interval_end(profile, deviance, critical, tti_s, side=-1)
         upper_s = _interval_end(profile, deviance, critical, tti_s, side=+1)
         confidence = _confidence(profile.scan.tti_s, deviance, tti_s)
-        fit_cost = max(0.0, float(glm.deviance(fit)[0]))
+        fit_cost = max(0.0, float(glm.deviance(fit)))
     se_s = 1.0 / math.sqrt(information) if information > 0 else math.inf
     if status is Status.AT_BOUND:
         message = "optimum on a search bound"
