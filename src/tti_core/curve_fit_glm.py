@@ -18,6 +18,7 @@ estimation-notes 2.5): only ln c1 moves there.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,11 +76,13 @@ class PoissonGrowthGlm:
         det = s0 * s2 - s1 * s1
         return (s2 * z0 - s1 * z1) / det, (s0 * z1 - s1 * z0) / det
 
-    def fit(self, tti_s, ln_c1=None, c2=None, c2_fixed=None,
-            tolerance: float = DECREMENT_TOLERANCE) -> GlmFit:
+    def fit(self, tti_s, ln_c1=None, c2=None, c2_fixed=None, tolerance: float = DECREMENT_TOLERANCE,
+            irrelevant_above: float = math.inf) -> GlmFit:
         """Inner optimum per row, from (ln_c1, c2) or the WLS start; c2_fixed (m,) bool holds c2.
 
-        Stops when every row's Newton decrement g.d is below `tolerance` (after one last step).
+        Stops when every row's Newton decrement g.d is below `tolerance` (after one last step),
+        or its nll, less the predicted drop, is more than `irrelevant_above` above the best row's
+        (a scan needs no precision where the profile is that far below its maximum).
         """
         tti_s = np.asarray(tti_s, dtype=float)
         tau = tti_s[..., None] - self.t_model_s
@@ -115,7 +118,7 @@ class PoissonGrowthGlm:
         done = np.zeros(tti_s.shape, bool)  # rows with no finite direction or no descent left
         for step in range(1, MAX_STEPS + 1):
             d0, d1, decrement = newton_direction(*terms, free)
-            done |= ~np.isfinite(decrement)
+            done |= ~np.isfinite(decrement) | (nll - 0.5 * decrement > np.min(nll) + irrelevant_above)
             if done.any():
                 d0, d1, decrement = (np.where(done, 0.0, x) for x in (d0, d1, decrement))
             if decrement.max() < tolerance:  # last step: the quadratic model is near exact

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import chdtri
 
-from .curve_fit_glm import DECREMENT_TOLERANCE, GlmFit, PoissonGrowthGlm
+from .curve_fit_glm import GlmFit, PoissonGrowthGlm
 from .curve_fit_window import prepare_window
 from .estimate import ConfidenceKind, Status, TtiEstimate
 from .validation import check_range
@@ -47,6 +47,9 @@ CONFIDENCE_BAND = 0.2
 #: (measured as for DECREMENT_TOLERANCE), serve the interval ends and the confidence; the
 #: refinement's fits use DECREMENT_TOLERANCE.
 SCAN_TOLERANCE = 1e-4
+#: Scan rows whose nll is this far above the best row's stop early: a deviance above 400 matters
+#: neither to the interval (critical values of a few units) nor to the confidence (exp(-200)).
+SCAN_IRRELEVANT = 200.0
 
 
 class _Profile:
@@ -56,21 +59,21 @@ class _Profile:
         self.glm = glm
         self.c2_bounds = c2_bounds
         self.evaluations = 0
-        self.scan, self._scan_held = self.fit(scan_s, tolerance=SCAN_TOLERANCE)
+        self.scan, self._scan_held = self.fit(scan_s, tolerance=SCAN_TOLERANCE, irrelevant_above=SCAN_IRRELEVANT)
         self.scan_score = glm.score(self.scan)  # d nll_p / dT at the scan's TTIs
         self._exact: list[tuple[float, GlmFit, bool]] = []  # scalar fits at full tolerance
 
-    def fit(self, tti_s, ln_c1=None, c2=None, tolerance=DECREMENT_TOLERANCE) -> tuple[GlmFit, np.ndarray]:
-        """Inner optimum per TTI, and which rows hold c2 on a bound."""
+    def fit(self, tti_s, ln_c1=None, c2=None, **tolerances) -> tuple[GlmFit, np.ndarray]:
+        """Inner optimum per TTI (PoissonGrowthGlm.fit's tolerances), and which rows hold c2 on a bound."""
         tti_s = np.asarray(tti_s, dtype=float)
         self.evaluations += tti_s.size
-        fit = self.glm.fit(tti_s, ln_c1, c2, tolerance=tolerance)
+        fit = self.glm.fit(tti_s, ln_c1, c2, **tolerances)
         if self.c2_bounds is None:
             return fit, np.zeros(tti_s.shape, bool)
         clipped = np.clip(fit.c2_per_s, *self.c2_bounds)
         held = clipped != fit.c2_per_s
         if held.any():
-            fit = self.glm.fit(tti_s, fit.ln_c1, clipped, c2_fixed=held, tolerance=tolerance)
+            fit = self.glm.fit(tti_s, fit.ln_c1, clipped, c2_fixed=held, **tolerances)
         return fit, held
 
     def at(self, tti_s: float) -> tuple[GlmFit, bool]:
