@@ -30,5 +30,9 @@ test: setup
 test-all: setup
 	@scripts/run.sh python -m pytest -q $(PYTEST_ARGS)
 
+## demo: the main job, a simulated engagement through every node (DEMO_ARGS="--fast" etc.)
+demo: setup
+	@scripts/run.sh ros2 run tti_bringup demo $(DEMO_ARGS)
+
 clean:
 	rm -rf build install log

@@ -25,6 +25,8 @@ setup(
             "play = tti_bringup.play:main",
             "echo = tti_bringup.echo:main",
             "bag_info = tti_bringup.bag_info:main",
+            "pipeline = tti_bringup.pipeline:main",
+            "demo = tti_bringup.demo:main",
         ],
     },
 )

@@ -21,6 +21,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "aoa_rings = tti_estimator.aoa_rings:main",
             "param_match = tti_estimator.param_match:main",
             "curve_fit = tti_estimator.curve_fit:main",
         ],

@@ -113,6 +113,30 @@ class Scenario:
 
 KEYS = tuple(f.name for f in fields(Scenario))
 
+#: What each key means, with its unit (parameter descriptions of the uv_imager node).
+DESCRIPTIONS = {
+    "intensity_mw_sr": "source in-band radiant intensity [mW/sr] (thesis test set: 5 to 500)",
+    "velocity_mps": "constant closing velocity [m/s]",
+    "start_range_m": "range at the end of the first frame [m]",
+    "start_tti_s": "if > 0: time to intercept at the end of the first frame [s], overriding start_range_m",
+    "atmosphere": "thesis table 3.1 preset 1..27, or 0 to use ozone_ppb, visibility_km, arena, altitude_m",
+    "ozone_ppb": "ozone mixing ratio [ppb] (atmosphere 0)",
+    "visibility_km": "visibility (meteorological range) [km] (atmosphere 0)",
+    "arena": "aerosol arena: rural, desert, maritime or urban (atmosphere 0)",
+    "altitude_m": "platform altitude [m] (atmosphere 0)",
+    "azimuth_deg": "angle of arrival, azimuth from +x toward +y [deg]",
+    "elevation_deg": "angle of arrival, elevation up from the x-y plane [deg]",
+    "n_pixels": "pixels per side of each of the six sensors",
+    "frame_rate_hz": "frame rate [Hz] (integration period = 1 / rate)",
+    "seed": "noise seed: frame k draws from a generator seeded by (seed, k)",
+    "stop_range_m": "the engagement ends when the range falls below this [m]",
+    "duration_s": "if > 0: end after this long at the latest [s]",
+    "psf_sigma_px": "Gaussian optics and crosstalk blur of the direct spot [pixel pitches]",
+    "dark_counts_per_pixel_s": "dark counts per pixel per second",
+    "bit_depth": "readout bit depth: pixels saturate at 2^bit_depth - 1",
+    "start_time_s": "stamp of the first frame's start of integration [s]",
+}
+
 
 def scenario_from_mapping(mapping: dict, base: Scenario = Scenario()) -> Scenario:
     """A Scenario from a mapping of keys; unknown keys or bad values raise ValueError."""

@@ -44,8 +44,8 @@ PARAMS = [
 class Player(Node):
     """Publish the bag's messages in order, paced by their log times."""
 
-    def __init__(self):
-        super().__init__("play")
+    def __init__(self, **node_kwargs):
+        super().__init__("play", **node_kwargs)
         self.p = declare_parameters(self, PARAMS)
         self.diag = Diagnostics(self)
         self.finished = False

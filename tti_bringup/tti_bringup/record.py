@@ -23,11 +23,9 @@ from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
 
 #: Every topic the project publishes (DESIGN 3); the default selection.
-PROJECT_TOPICS = ["/uv/frame", "/uv/rings", "/uv/window", "/tti/truth",
-                  "/tti/param_match/estimate", "/tti/param_match/confidence",
-                  "/tti/curve_fit/estimate", "/tti/curve_fit/confidence",
-                  "/tti/fusion/estimate", "/tti/fusion/confidence",
-                  "/tti/track/estimate", "/tti/track/confidence", "/diagnostics"]
+ESTIMATE_FAMILIES = ("param_match", "param_match_thesis", "curve_fit", "curve_fit_thesis", "fusion", "track")
+PROJECT_TOPICS = ["/uv/frame", "/uv/rings", "/uv/window", "/tti/truth", "/diagnostics"] + [
+    f"/tti/{family}/{kind}" for family in ESTIMATE_FAMILIES for kind in ("estimate", "confidence")]
 
 
 def _check_output(path: str) -> None:
@@ -49,8 +47,8 @@ PARAMS = [
 class Recorder(Node):
     """Subscribe raw to topics as they appear and write each message into the bag."""
 
-    def __init__(self):
-        super().__init__("record")
+    def __init__(self, **node_kwargs):
+        super().__init__("record", **node_kwargs)
         self.p = declare_parameters(self, PARAMS)
         self.diag = Diagnostics(self)
         self.bag = BagWriter(self.p.output, project_typestore(project_msg_dirs()), self.p.compression)

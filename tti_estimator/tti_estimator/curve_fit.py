@@ -34,8 +34,8 @@ PARAMS = [
 class CurveFitNode(WindowEstimatorNode):
     """Fit each due window of rho-window sums."""
 
-    def __init__(self):
-        super().__init__("curve_fit", "curve_fit", "/uv/window", n_rings=1, params=PARAMS)
+    def __init__(self, **node_kwargs):
+        super().__init__("curve_fit", "curve_fit", "/uv/window", n_rings=1, params=PARAMS, **node_kwargs)
         self.get_logger().info(f"method {self.p.method}, an estimate every {self.p.publish_every_frames} frames")
 
     @property

@@ -33,8 +33,9 @@ class WindowEstimatorNode(Node, ABC):
     """Subscribe input_topic, keep a window of `self.p.window_length` items, publish
     /tti/<family>/{estimate,confidence}. Subclasses declare window_length among their params."""
 
-    def __init__(self, name: str, family: str, input_topic: str, n_rings: int, params: Sequence[Param]):
-        super().__init__(name)
+    def __init__(self, name: str, family: str, input_topic: str, n_rings: int, params: Sequence[Param],
+                 **node_kwargs):
+        super().__init__(name, **node_kwargs)
         self.p = declare_parameters(self, list(params) + COMMON_PARAMS)
         self.family = family
         self.n_rings = n_rings

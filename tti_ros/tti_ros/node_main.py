@@ -15,6 +15,7 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+import time
 from typing import Callable, Sequence
 
 import rclpy
@@ -27,19 +28,23 @@ from tti_ros.parameters import ParameterError
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
-def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, executor=None) -> None:
-    """Spin the nodes in one executor until stop is set, rclpy shuts down, or all finishing nodes finish."""
-    executor = executor or SingleThreadedExecutor()
+def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: float = 0.0) -> None:
+    """Spin the nodes in one executor until stop is set, rclpy shuts down, or all finishing nodes
+    have finished and drain_s more seconds have passed (for messages still on their way)."""
+    executor = SingleThreadedExecutor()
     for node in nodes:
         executor.add_node(node)
     finishing = [n for n in nodes if hasattr(n, "finished")]
+    drain_until = None
     while rclpy.ok() and not stop.is_set():
-        if finishing and all(n.finished for n in finishing):
+        if drain_until is None and finishing and all(n.finished for n in finishing):
+            drain_until = time.monotonic() + drain_s
+        if drain_until is not None and time.monotonic() >= drain_until:
             break
-        executor.spin_once(timeout_sec=0.1)
+        executor.spin_once(timeout_sec=0.05 if drain_until else 0.1)
 
 
-def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None = None) -> int:
+def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None = None, drain_s: float = 0.0) -> int:
     """Create the node(s) with make_nodes() and spin them until a stop; return the exit code."""
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in STOP_SIGNALS}
@@ -49,7 +54,7 @@ def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None 
     try:
         made = make_nodes()
         nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-        spin_until_finished(nodes, stop)
+        spin_until_finished(nodes, stop, drain_s)
     except ParameterError as err:
         print(f"[ERROR] {err}", file=sys.stderr)
         code = 2

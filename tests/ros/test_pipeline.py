@@ -1,0 +1,74 @@
+"""uv_imager -> aoa_rings, in one process and across processes: the ring and window sums equal,
+to the count, what tti_core computes from the same seeded frames; replays give the same sums."""
+import pytest
+
+pytest.importorskip("rclpy")
+import rclpy  # noqa: E402
+
+from pipeline_tools import Collector, close, library_sums, make_node  # noqa: E402
+from rostools import ros_context, spawn, spin_until, stop  # noqa: E402
+from tti_core.scenario import Scenario  # noqa: E402
+from tti_estimator.aoa_rings import AoaRingsNode  # noqa: E402
+from tti_sensor_sim.uv_imager import UvImagerNode  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+#: A short, small-sensor engagement: 60 frames (6 bins), AOA off the sensor axes.
+SCENARIO = Scenario(intensity_mw_sr=150.0, velocity_mps=500.0, start_range_m=1500.0, duration_s=0.595,
+                    azimuth_deg=30.0, elevation_deg=20.0, n_pixels=32, seed=11)
+N_FRAMES = SCENARIO.n_frames
+
+
+def scenario_overrides(scenario=SCENARIO, **extra):
+    return {**scenario.to_dict(), **extra}
+
+
+def run_in_process(scenario=SCENARIO, realtime=False):
+    with ros_context() as ctx:
+        probe = rclpy.create_node("collector", context=ctx)
+        got = Collector(probe)
+        rings = make_node(AoaRingsNode, ctx)
+        matched = lambda: rings.window_pub.get_subscription_count() and rings.rings_pub.get_subscription_count()  # noqa: E731
+        assert spin_until(matched, [probe, rings])
+        sim = make_node(UvImagerNode, ctx, **scenario_overrides(scenario, realtime=realtime, wait_for_subscribers=1))
+        nodes = [probe, rings, sim]
+        assert spin_until(lambda: sim.finished and len(got.window) == scenario.n_frames, nodes, timeout_s=120)
+        spin_until(lambda: len(got.rings) == scenario.n_frames // 10, nodes, timeout_s=10)
+        close([sim, rings, probe])
+    return got
+
+
+@pytest.fixture(scope="module")
+def expected():
+    return library_sums(SCENARIO, N_FRAMES)
+
+
+def test_in_process_sums_equal_the_library(expected):
+    got = run_in_process()
+    assert got.window == expected[0]
+    assert got.rings == expected[1] and len(got.rings) == N_FRAMES // 10
+
+
+def test_across_processes_sums_equal_the_library(expected):
+    ros_args = [a for k, v in scenario_overrides(realtime=False, wait_for_subscribers=1).items()
+                for a in ("-p", f"{k}:={str(v).lower() if isinstance(v, bool) else v}")]
+    rings = spawn("tti_estimator", "aoa_rings")
+    with ros_context() as ctx:
+        probe = rclpy.create_node("collector", context=ctx)
+        got = Collector(probe)
+        assert spin_until(lambda: probe.count_publishers("/uv/window") and probe.count_publishers("/uv/rings"), [probe])
+        sim = spawn("tti_sensor_sim", "uv_imager", *ros_args)
+        done = spin_until(lambda: len(got.rings) == N_FRAMES // 10 and len(got.window) == N_FRAMES, [probe],
+                          timeout_s=120)
+        probe.destroy_node()
+    sim_code, _, sim_err = stop(sim)
+    rings_code, _, rings_err = stop(rings)
+    assert done, f"collected {len(got.window)} windows, {len(got.rings)} bins\n{sim_err}\n{rings_err}"
+    assert (sim_code, rings_code) == (0, 0)
+    assert got.window == expected[0] and got.rings == expected[1]
+
+
+def test_real_time_run_is_the_same_engagement(expected):
+    short = SCENARIO.with_values(duration_s=0.195)
+    got = run_in_process(short, realtime=True)
+    assert got.window == [w for w in expected[0] if w[0] < short.n_frames]

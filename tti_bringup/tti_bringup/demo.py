@@ -1,0 +1,199 @@
+"""demo: the main job. One simulated engagement through every node, estimates printed beside
+the truth as they arrive, everything recorded to an MCAP bag, a plot of the estimates.
+
+    ros2 run tti_bringup demo                      # default engagement, real time
+    ros2 run tti_bringup demo --fast --out bags/demo/run1 --scenario my.yaml --set seed=4
+
+Writes into --out (default bags/demo/<date-time>): bag/ (rosbag2, MCAP), estimates.csv,
+estimates.png; prints a live table and, at the end, each estimator's rms error and interval
+coverage over the run.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+from rclpy.node import Node
+
+from tti_bringup.pipeline import ESTIMATORS, argument_parser, node_specs, parse_overrides, resolve_scenario, \
+    run_composed, selected_estimators
+from tti_msgs.msg import EngagementTruth, TtiConfidence, TtiEstimate
+from tti_ros import qos
+from tti_ros.conversions import stamp_to_ns
+
+#: Column label of each estimator family in the live table.
+LABELS = {"param_match": "PM poisson", "param_match_thesis": "PM thesis", "curve_fit": "CF profile",
+          "curve_fit_thesis": "CF thesis", "fusion": "joint", "track": "track"}
+PRINT_EVERY_S = 0.5
+
+
+@dataclass
+class Row:
+    """One estimate, its interval and the truth at its stamp."""
+
+    stamp_s: float
+    family: str
+    method: str
+    valid: bool
+    status: int
+    tti_s: float
+    lower_s: float
+    upper_s: float
+    level: float
+    true_tti_s: float
+
+
+class Monitor(Node):
+    """Collect truth and estimates; print a table row every PRINT_EVERY_S of engagement time.
+
+    A row at stamp S shows each estimator's latest estimate carried to S: an estimate of TTI
+    at its own stamp t predicts tti - (S - t) at S, so rows compare like with like.
+    """
+
+    def __init__(self, families: list[str]):
+        super().__init__("demo_monitor")
+        self.families = families
+        self.truth: dict[int, float] = {}
+        self.rows: list[Row] = []
+        self.latest: dict[str, Row] = {}
+        self._pending: dict[tuple[str, int], TtiEstimate] = {}
+        self._t0 = None
+        self._next_print = PRINT_EVERY_S
+        self.create_subscription(EngagementTruth, "/tti/truth", self._on_truth, qos.profile("truth"))
+        for family in families:
+            self.create_subscription(TtiEstimate, f"/tti/{family}/estimate",
+                                     lambda m, f=family: self._on_estimate(f, m), qos.profile("estimates"))
+            self.create_subscription(TtiConfidence, f"/tti/{family}/confidence",
+                                     lambda m, f=family: self._on_confidence(f, m), qos.profile("estimates"))
+        widths = "".join(f"{LABELS[f]:>22}" for f in families)
+        print(f"{'t [s]':>7}{'true TTI':>10}{widths}   (TTI [90 % interval] in s)", flush=True)
+
+    def _on_truth(self, msg: EngagementTruth) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        self.truth[stamp] = msg.tti_s
+        if self._t0 is None:
+            self._t0 = stamp
+
+    def _on_estimate(self, family: str, msg: TtiEstimate) -> None:
+        self._pending[(family, stamp_to_ns(msg.header.stamp))] = msg
+
+    def _on_confidence(self, family: str, msg: TtiConfidence) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        est = self._pending.pop((family, stamp), None)
+        if est is None:
+            return
+        row = Row(stamp * 1e-9, family, est.method, est.valid, est.status, est.tti_s, msg.interval_lower_s,
+                  msg.interval_upper_s, msg.interval_level, self.truth.get(stamp, math.nan))
+        self.rows.append(row)
+        self.latest[family] = row
+        if self._t0 is not None and (stamp - self._t0) * 1e-9 >= self._next_print and stamp in self.truth:
+            self._next_print += PRINT_EVERY_S
+            self._print_row(stamp)
+
+    def _print_row(self, stamp: int) -> None:
+        at_s = stamp * 1e-9
+        cells = "".join(f"{format_estimate(self.latest.get(f), at_s):>22}" for f in self.families)
+        print(f"{(stamp - self._t0) * 1e-9:7.1f}{self.truth[stamp]:10.2f}{cells}", flush=True)
+
+
+def format_estimate(row: Row | None, at_s: float) -> str:
+    """'tti [lower, upper]' of an estimate carried from its stamp to at_s."""
+    if row is None:
+        return "-"
+    if not row.valid:
+        return f"(status {row.status})"
+    shift = at_s - row.stamp_s
+    upper = "inf" if math.isinf(row.upper_s) else f"{row.upper_s - shift:.1f}"
+    interval = f" [{row.lower_s - shift:.1f}, {upper}]" if math.isfinite(row.lower_s) else ""
+    return f"{row.tti_s - shift:.2f}{interval}"
+
+
+def summarize(rows: list[Row], families: list[str]) -> list[str]:
+    """Per estimator: estimates, availability, rms error against the truth, interval coverage."""
+    lines = []
+    for family in families:
+        mine = [r for r in rows if r.family == family and math.isfinite(r.true_tti_s)]
+        valid = [r for r in mine if r.valid]
+        if not mine:
+            lines.append(f"{LABELS[family]:>12}: no estimates")
+            continue
+        rms = math.sqrt(sum((r.tti_s - r.true_tti_s) ** 2 for r in valid) / len(valid)) if valid else math.nan
+        bounded = [r for r in valid if math.isfinite(r.lower_s)]
+        covered = sum(r.lower_s <= r.true_tti_s <= r.upper_s for r in bounded)
+        coverage = f"{covered / len(bounded):.0%} of {len(bounded)} intervals cover the truth" if bounded else "no intervals"
+        lines.append(f"{LABELS[family]:>12}: {len(valid)}/{len(mine)} valid, rms error {rms:.2f} s, {coverage}")
+    return lines
+
+
+def write_csv(rows: list[Row], path: str) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(Row.__dataclass_fields__)
+        for r in rows:
+            writer.writerow([getattr(r, k) for k in Row.__dataclass_fields__])
+
+
+def plot(rows: list[Row], families: list[str], path: str, title: str) -> None:
+    """Estimates (points) and intervals (bands) against the true TTI, over engagement time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
+    t0 = min(r.stamp_s for r in rows)
+    truth = sorted({(r.stamp_s, r.true_tti_s) for r in rows if math.isfinite(r.true_tti_s)})
+    ax.plot([t - t0 for t, _ in truth], [v for _, v in truth], "k-", lw=2, label="true TTI")
+    for family in families:
+        mine = [r for r in rows if r.family == family and r.valid]
+        if not mine:
+            continue
+        t = [r.stamp_s - t0 for r in mine]
+        line, = ax.plot(t, [r.tti_s for r in mine], ".", ms=4, label=LABELS[family])
+        lower = [r.lower_s if math.isfinite(r.lower_s) else r.tti_s for r in mine]
+        upper = [min(r.upper_s, 2 * r.tti_s + 5) if math.isfinite(r.lower_s) else r.tti_s for r in mine]
+        ax.fill_between(t, lower, upper, color=line.get_color(), alpha=0.15, lw=0)
+    ax.set_xlabel("engagement time [s]")
+    ax.set_ylabel("time to intercept [s]")
+    ax.set_ylim(0, max(v for _, v in truth) * 1.6)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def main(args=None) -> int:
+    parser = argument_parser("demo", __doc__.splitlines()[0], ",".join(ESTIMATORS), processes=False)
+    parser.add_argument("--out", default="", help="output directory (default bags/demo/<date-time>)")
+    opts = parser.parse_args(sys.argv[1:] if args is None else args)
+    scenario = resolve_scenario(opts.scenario, parse_overrides(opts.set))
+    families = selected_estimators(opts.estimators)  # each publishes on /tti/<name>/...
+    out = opts.out or os.path.join("bags", "demo", time.strftime("%Y%m%d-%H%M%S"))
+    os.makedirs(out, exist_ok=bool(opts.out))
+    bag = os.path.join(out, "bag")
+    specs = node_specs(scenario, opts.fast, bag, families, processes=False)
+    monitors: list[Monitor] = []
+    make_monitor = lambda: monitors.append(Monitor(families)) or monitors[-1]  # noqa: E731
+    print(f"demo: {scenario.intensity_mw_sr:g} mW/sr closing at {scenario.velocity_mps:g} m/s from "
+          f"{scenario.start_range_m_effective:g} m, atmosphere {scenario.atmosphere or 'explicit'}, "
+          f"{'as fast as possible' if opts.fast else 'real time'}", flush=True)
+    code = run_composed(specs, extra_nodes=[make_monitor])
+    rows = monitors[0].rows if monitors else []
+    if not rows:
+        print("demo: no estimates arrived", file=sys.stderr)
+        return code or 1
+    write_csv(rows, os.path.join(out, "estimates.csv"))
+    plot(rows, families, os.path.join(out, "estimates.png"),
+         f"{scenario.intensity_mw_sr:g} mW/sr, {scenario.velocity_mps:g} m/s, atmosphere {scenario.atmosphere}")
+    print("\n".join(["", "over the run:"] + summarize(rows, families)))
+    print(f"\nwritten: {bag}/ (rosbag2 MCAP), {out}/estimates.csv, {out}/estimates.png")
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

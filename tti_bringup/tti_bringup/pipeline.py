@@ -1,0 +1,195 @@
+"""pipeline: start the simulator, the ring node, estimators and the recorder with one command.
+
+    ros2 run tti_bringup pipeline --scenario engagement.yaml --record bags/run1
+    ros2 run tti_bringup pipeline --fast --estimators param_match,curve_fit --record bags/run2
+    ros2 run tti_bringup pipeline --processes            # one process per node, like a launch file
+
+By default every node runs in this one process on one executor (nothing can be dropped, and
+`--fast` runs the engagement as fast as the nodes compute); with --processes each node is its
+own process started from install/<package>/lib/<package>/ exactly as `ros2 run` would, and
+the simulator paces itself on /uv/window. Either way the run ends when the engagement does
+(after a short drain so the last estimates go out), or on Ctrl-C, and the bag is closed.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
+
+from tti_core.scenario import Scenario, load_scenario, scenario_from_mapping
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of the pipeline: where it is installed, its name, parameters and remappings."""
+
+    package: str
+    executable: str
+    node_class: str  # module:Class, for composition in one process
+    name: str
+    params: dict = field(default_factory=dict)
+    remaps: dict = field(default_factory=dict)
+
+    def ros_args(self) -> list[str]:
+        """--ros-args for the node: name, remappings and parameters (typed as YAML)."""
+        args = ["--ros-args", "-r", f"__node:={self.name}"]
+        for old, new in self.remaps.items():
+            args += ["-r", f"{old}:={new}"]
+        for key, value in self.params.items():
+            args += ["-p", f"{key}:={yaml_value(value)}"]
+        return args
+
+
+def yaml_value(value) -> str:
+    """A parameter value as `-p name:=value` parses it back to the same type."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(yaml_value(v) for v in value) + "]"
+    return str(value)
+
+
+def _thesis_variant(family: str, node: str, cls: str, method: str) -> NodeSpec:
+    topics = {f"/tti/{family}/{kind}": f"/tti/{family}_thesis/{kind}" for kind in ("estimate", "confidence")}
+    return NodeSpec("tti_estimator", node, cls, f"{family}_thesis", {"method": method}, topics)
+
+
+#: The estimators a pipeline can run. The improved variants publish on the DESIGN topics
+#: (/tti/param_match/..., /tti/curve_fit/...), the thesis variants on /tti/<family>_thesis/...
+ESTIMATORS = {
+    "param_match": NodeSpec("tti_estimator", "param_match", "tti_estimator.param_match:ParamMatchNode",
+                            "param_match", {"method": "poisson"}),
+    "param_match_thesis": _thesis_variant("param_match", "param_match", "tti_estimator.param_match:ParamMatchNode",
+                                          "thesis"),
+    "curve_fit": NodeSpec("tti_estimator", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "curve_fit",
+                          {"method": "profile"}),
+    "curve_fit_thesis": _thesis_variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "thesis"),
+}
+# Each estimator name is also its topic family: it publishes /tti/<name>/estimate and /confidence.
+
+
+def default_scenario_file() -> str:
+    return os.path.join(get_package_share_directory("tti_sensor_sim"), "config", "default_engagement.yaml")
+
+
+def node_specs(scenario: Scenario, fast: bool, record_dir: str | None, estimators: list[str],
+               processes: bool) -> list[NodeSpec]:
+    """The pipeline's nodes, consumers first so that they are listening when frames start."""
+    specs = []
+    if record_dir:
+        specs.append(NodeSpec("tti_bringup", "record", "tti_bringup.record:Recorder", "record",
+                              {"output": record_dir, "use_sim_time": fast}))
+    specs += [ESTIMATORS[name] for name in estimators]
+    specs.append(NodeSpec("tti_estimator", "aoa_rings", "tti_estimator.aoa_rings:AoaRingsNode", "aoa_rings"))
+    sim_params = {**scenario.to_dict(), "realtime": not fast, "wait_for_subscribers": 1 + bool(record_dir),
+                  "max_frames_ahead": 10 if processes else 0}
+    specs.append(NodeSpec("tti_sensor_sim", "uv_imager", "tti_sensor_sim.uv_imager:UvImagerNode", "uv_imager",
+                          sim_params))
+    return specs
+
+
+def make_node(spec: NodeSpec):
+    """Instantiate the node class of spec in this process (rclpy already initialised)."""
+    module, cls = spec.node_class.split(":")
+    return getattr(importlib.import_module(module), cls)(cli_args=spec.ros_args(), use_global_arguments=False)
+
+
+def run_composed(specs: list[NodeSpec], extra_nodes=(), drain_s: float = 1.5) -> int:
+    """All nodes in this process on one executor, until the simulator finishes (+ drain) or a signal."""
+    from tti_ros.node_main import run
+
+    return run(lambda: [make_node(s) for s in specs] + [make() for make in extra_nodes], drain_s=drain_s)
+
+
+def run_processes(specs: list[NodeSpec], drain_s: float = 1.5) -> int:
+    """One process per node; stop them all once the simulator exits (or on SIGINT / SIGTERM)."""
+    procs = []
+    stopping = []
+    handler = lambda *_: stopping.append(True)  # noqa: E731
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        for spec in specs:
+            exe = os.path.join(get_package_prefix(spec.package), "lib", spec.package, spec.executable)
+            procs.append((spec, subprocess.Popen([exe, *spec.ros_args()])))
+        sim = procs[-1][1]
+        while sim.poll() is None and not stopping:
+            time.sleep(0.1)
+        if not stopping:
+            time.sleep(drain_s)
+        codes = []
+        for spec, proc in reversed(procs):
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+            try:
+                codes.append(proc.wait(timeout=20))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                codes.append(proc.wait())
+        return max(codes, default=0)
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def parse_overrides(pairs: list[str]) -> dict:
+    """--set key=value pairs as scenario overrides (values parsed as YAML scalars)."""
+    import yaml
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep:
+            raise SystemExit(f"pipeline: --set {pair!r}: expected key=value")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def argument_parser(prog: str, description: str, default_estimators: str, processes: bool = True) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser.add_argument("--scenario", default="", help="scenario YAML file (default: the package's default_engagement.yaml)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one scenario key, e.g. --set seed=3 (repeatable)")
+    parser.add_argument("--fast", action="store_true", help="as fast as possible (sim time on /clock), not real time")
+    parser.add_argument("--estimators", default=default_estimators,
+                        help=f"comma list of {', '.join(ESTIMATORS)}, or none")
+    if processes:
+        parser.add_argument("--processes", action="store_true", help="one process per node instead of one process")
+    return parser
+
+
+def selected_estimators(text: str) -> list[str]:
+    names = [n for n in text.split(",") if n and n != "none"]
+    unknown = [n for n in names if n not in ESTIMATORS]
+    if unknown:
+        raise SystemExit(f"pipeline: unknown estimator(s) {', '.join(unknown)}; choose from {', '.join(ESTIMATORS)}")
+    return names
+
+
+def resolve_scenario(path: str, overrides: dict) -> Scenario:
+    """The scenario file (default: the package's) with --set overrides; refused before any node starts."""
+    try:
+        return scenario_from_mapping(overrides, load_scenario(path or default_scenario_file()))
+    except ValueError as err:
+        raise SystemExit(f"pipeline: {err}") from None
+
+
+def main(args=None) -> int:
+    parser = argument_parser("pipeline", "Simulator, ring node, estimators and recorder, with one command.", "none")
+    parser.add_argument("--record", default="", help="record every project topic into this new bag directory")
+    opts = parser.parse_args(sys.argv[1:] if args is None else args)
+    overrides = parse_overrides(opts.set)
+    specs = node_specs(resolve_scenario(opts.scenario, overrides), opts.fast, opts.record or None,
+                       selected_estimators(opts.estimators), opts.processes)
+    return run_processes(specs) if opts.processes else run_composed(specs)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

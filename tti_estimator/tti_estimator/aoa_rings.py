@@ -1,0 +1,98 @@
+"""aoa_rings: angle of arrival and pixel integration rings (thesis 3.1.2, 4.1; DESIGN 5.1).
+
+Subscribes /uv/frame. For every frame: the AOA (brightest pixel, sub-pixel centroid, across
+sensor edges), the sums of the rho window ([0, 10) deg, every frame) published on /uv/window,
+and the sums of the three rings ([0, 2.5), [2.5, 14), [14, 45) deg), binned over 10 consecutive
+frames aligned on frame_index % 10 == 0 and published on /uv/rings. Rings crossing sensor
+boundaries are included. Malformed frames are skipped (one log line, /diagnostics), and the
+bin they fall in is dropped; a frame with no source goes out as STATUS_NO_SOURCE.
+
+    ros2 run tti_estimator aoa_rings --ros-args -p ring_radii_deg:=[2.5,14.0,45.0]
+"""
+from __future__ import annotations
+
+import numpy as np
+from rclpy.node import Node
+
+from tti_core.ring_stream import RingIntegrator
+from tti_core.rings import DEFAULT_RING_RADII_DEG, DEFAULT_WINDOW_RADIUS_DEG, check_radii
+from tti_msgs.msg import RingSums, UvFrame
+from tti_ros import qos
+from tti_ros.conversions import BadMessage, RingBin, msg_to_frame, ring_bin_to_msg, stamp_to_ns
+from tti_ros.diagnostics import Diagnostics
+from tti_ros.node_main import run
+from tti_ros.parameters import Param, declare_parameters
+
+PARAMS = [
+    Param("ring_radii_deg", list(DEFAULT_RING_RADII_DEG), "outer radii of the rings around the AOA "
+          "(thesis 3.1.2: 2.5, 14, 45)", "deg", check=lambda v: check_radii("ring_radii_deg", v)),
+    Param("window_radius_deg", DEFAULT_WINDOW_RADIUS_DEG, "rho window radius (thesis 4.3.4.1)", "deg",
+          low=0.0, high=180.0, low_open=True),
+    Param("frames_per_bin", 10, "frames summed per /uv/rings bin (thesis 3.1.3: 10 Hz from 100 Hz)",
+          "frames", low=1, high=1000),
+    Param("aoa_frames", 10, "consecutive frames summed for the AOA estimate (1: each frame alone, as the "
+          "thesis; see tti_core.ring_stream)", "frames", low=1, high=1000),
+    Param("qos_reliability", "reliable", "reliability of the /uv/frame subscription", choices=tuple(qos.RELIABILITY)),
+]
+
+
+class AoaRingsNode(Node):
+    """Frames in; per-frame window sums and 10-frame ring bins out."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__("aoa_rings", **node_kwargs)
+        self.p = declare_parameters(self, PARAMS)
+        self.diag = Diagnostics(self)
+        self.integrator = RingIntegrator(tuple(self.p.ring_radii_deg), self.p.window_radius_deg,
+                                         self.p.frames_per_bin, self.p.aoa_frames)
+        self._last = None  # (frame_index, stamp_ns) of the last frame
+        frame_qos = qos.profile("frames", self.p.qos_reliability)
+        self.window_pub = self.create_publisher(RingSums, "/uv/window", qos.profile("sums"))
+        self.rings_pub = self.create_publisher(RingSums, "/uv/rings", qos.profile("sums"))
+        self.create_subscription(UvFrame, "/uv/frame", self._on_frame, frame_qos)
+        self.get_logger().info(f"rings {tuple(self.p.ring_radii_deg)} deg, window {self.p.window_radius_deg:g} deg, "
+                               f"bins of {self.p.frames_per_bin} frames, AOA over {self.p.aoa_frames} frames; "
+                               f"/uv/frame {qos.describe(frame_qos)}")
+
+    def _on_frame(self, msg: UvFrame) -> None:
+        try:
+            counts = msg_to_frame(msg)
+        except BadMessage as err:
+            self.diag.problem("bad_frame", f"skipped frame {msg.frame_index}: {err}")
+            return
+        index, stamp_ns = int(msg.frame_index), stamp_to_ns(msg.header.stamp)
+        if self._last is not None and (index <= self._last[0] or stamp_ns <= self._last[1]):
+            self.diag.problem("backwards", f"frame {index} at {stamp_ns * 1e-9:.3f} s follows frame {self._last[0]} "
+                              f"at {self._last[1] * 1e-9:.3f} s: stamps went backwards (a replay loop?); bins reset")
+        self._last = (index, stamp_ns)
+        full_scale = 2 ** int(msg.bit_depth) - 1 if msg.bit_depth else None
+        result = self.integrator.add(index, stamp_ns, counts, full_scale)
+        aoa, sums, done = result.aoa, result.sums, result.ring_bin
+        geometry = self.integrator.geometry(counts)
+        status = RingSums.STATUS_OK if aoa.detected else RingSums.STATUS_NO_SOURCE
+        period_s = float(msg.integration_time_s)
+        self.window_pub.publish(ring_bin_to_msg(RingBin(
+            stamp_ns, index, index, 1, period_s, aoa.azimuth_rad, aoa.elevation_rad, np.array([0.0]),
+            np.array([geometry.window_radius_deg]), np.array([sums.window_sum]), np.array([sums.window_pixels]),
+            sums.saturated, status)))
+        if not aoa.detected:
+            self.diag.problem("no_source", f"frame {index}: no source above the noise")
+            return
+        self.diag.counters["frames"] += 1
+        self.diag.values["dropped_bins"] = str(self.integrator.binner.dropped)
+        if done is not None:
+            inner = np.array((0.0,) + geometry.radii_deg[:-1])
+            self.rings_pub.publish(ring_bin_to_msg(RingBin(
+                done.stamp_ns, done.first_frame_index, done.last_frame_index, done.frames, done.frames * period_s,
+                done.azimuth_rad, done.elevation_rad, inner, np.array(geometry.radii_deg), done.sums, done.pixels,
+                done.saturated, RingSums.STATUS_OK)))
+            self.diag.ok(f"bin {done.first_frame_index}..{done.last_frame_index}, AOA "
+                         f"({np.degrees(done.azimuth_rad):.2f}, {np.degrees(done.elevation_rad):.2f}) deg")
+
+
+def main(args=None) -> int:
+    return run(AoaRingsNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,13 @@
+# The default engagement of `make demo` (a scenario file: keys of tti_core.scenario.Scenario).
+# 50 mW/sr closing at 500 m/s from 4500 m in thesis atmosphere 5 (nominal ozone and
+# visibility, rural), AOA straight ahead: the thesis's own reference cell (3.6, DESIGN 8).
+intensity_mw_sr: 50.0
+velocity_mps: 500.0
+start_range_m: 4500.0
+atmosphere: 5
+azimuth_deg: 0.0
+elevation_deg: 0.0
+n_pixels: 128
+frame_rate_hz: 100.0
+seed: 1
+stop_range_m: 150.0

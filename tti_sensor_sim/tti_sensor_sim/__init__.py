@@ -1,0 +1,1 @@
+"""The simulated six-sensor UV imager (uv_imager node) of the TTI suite."""

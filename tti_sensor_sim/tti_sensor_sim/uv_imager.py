@@ -1,0 +1,145 @@
+"""uv_imager: the simulated six-sensor UV imager (thesis 1.3, 2.2; DESIGN 4).
+
+Publishes /uv/frame (tti_msgs/UvFrame: six mono16 images, +x, -x, +y, -y, +z, -z) at the frame
+rate and /tti/truth (EngagementTruth) for each frame, until the engagement ends; then the node
+finishes (exit code 0). The scenario comes from parameters or from a scenario YAML file
+(`scenario_file`, keys as in tti_core.scenario; a key in the file wins over the parameter).
+
+Real time (default): a timer at the frame rate. As fast as possible (`realtime:=false`): one
+frame per executor turn, /clock published with each frame's stamp, and paced on /uv/window so
+that at most `max_frames_ahead` frames are in flight downstream (no drops across processes).
+Frame k's noise comes from (seed, k): the same seed gives the same frames at any pace.
+
+    ros2 run tti_sensor_sim uv_imager --ros-args -p scenario_file:=engagement.yaml -p realtime:=false
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import fields
+
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from tti_core.scenario import DESCRIPTIONS, Scenario, load_scenario, scenario_from_mapping
+from tti_core.simulation import Simulation
+from tti_msgs.msg import EngagementTruth, RingSums, UvFrame
+from tti_ros import qos
+from tti_ros.conversions import ARRAY_FRAME_ID, frame_to_msg, ns_to_stamp
+from tti_ros.diagnostics import Diagnostics
+from tti_ros.node_main import run
+from tti_ros.parameters import Param, ParameterError, declare_parameters
+
+SCENARIO_PARAMS = [Param(f.name, getattr(Scenario(), f.name), DESCRIPTIONS[f.name]) for f in fields(Scenario)]
+RUN_PARAMS = [
+    Param("scenario_file", "", "scenario YAML file; its keys override the parameters of the same name"),
+    Param("realtime", True, "true: one frame per frame period of wall time; false: as fast as possible, with /clock"),
+    Param("stamp_from_clock", False, "stamp frames from the node clock at start instead of start_time_s"),
+    Param("wait_for_subscribers", 0, "wait for this many /uv/frame subscribers before the first frame", low=0, high=100),
+    Param("wait_timeout_s", 30.0, "longest wait for subscribers before starting anyway", "s", low=0.0, high=3600.0),
+    Param("max_frames_ahead", 10, "as fast as possible: frames ahead of the last /uv/window seen (0: no pacing)",
+          "frames", low=0, high=100000),
+    Param("qos_reliability", "reliable", "reliability of /uv/frame", choices=tuple(qos.RELIABILITY)),
+]
+
+
+class UvImagerNode(Node):
+    """Render and publish the frames of one simulated engagement."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__("uv_imager", **node_kwargs)
+        self.p = declare_parameters(self, SCENARIO_PARAMS + RUN_PARAMS)
+        scenario = self._scenario()
+        start = self.get_clock().now().nanoseconds * 1e-9 if self.p.stamp_from_clock else None
+        self.sim = Simulation(scenario, start_time_s=start)
+        self.diag = Diagnostics(self)
+        frame_qos = qos.profile("frames", self.p.qos_reliability)
+        self.frame_pub = self.create_publisher(UvFrame, "/uv/frame", frame_qos)
+        self.truth_pub = self.create_publisher(EngagementTruth, "/tti/truth", qos.profile("truth"))
+        self.clock_pub = None if self.p.realtime else self.create_publisher(Clock, "/clock", 10)
+        self.last_window_index = -1
+        self.pacing = not self.p.realtime and self.p.max_frames_ahead > 0
+        if self.pacing:
+            self.create_subscription(RingSums, "/uv/window", self._on_window, qos.profile("sums"))
+        self.next_frame = 0
+        self.finished = False
+        self._wait_started = time.monotonic()
+        self._stalled_since = None
+        period = scenario.frame_period_s if self.p.realtime else 0.0
+        self.timer = self.create_timer(period, self._tick)
+        self.get_logger().info(
+            f"{scenario.intensity_mw_sr:g} mW/sr at {scenario.velocity_mps:g} m/s from "
+            f"{scenario.start_range_m_effective:g} m, atmosphere {self.sim.atmosphere_index or 'explicit'}, "
+            f"AOA ({scenario.azimuth_deg:g}, {scenario.elevation_deg:g}) deg: {self.sim.n_frames} frames "
+            f"{'in real time' if self.p.realtime else 'as fast as possible'}; /uv/frame {qos.describe(frame_qos)}")
+
+    def _scenario(self) -> Scenario:
+        """The scenario from the parameters, overridden by the scenario file's keys."""
+        try:
+            base = scenario_from_mapping({f.name: getattr(self.p, f.name) for f in fields(Scenario)})
+            return load_scenario(self.p.scenario_file, base) if self.p.scenario_file else base
+        except ValueError as err:
+            raise ParameterError(f"scenario refused: {err}") from None
+
+    def _on_window(self, msg: RingSums) -> None:
+        self.last_window_index = max(self.last_window_index, int(msg.last_frame_index))
+
+    def _ready(self) -> bool:
+        """Whether the next frame may go out: subscribers present, downstream keeping up."""
+        if self.next_frame == 0 and self.frame_pub.get_subscription_count() < self.p.wait_for_subscribers:
+            if time.monotonic() - self._wait_started < self.p.wait_timeout_s:
+                return False
+            self.diag.problem("no_subscribers", f"starting without {self.p.wait_for_subscribers} subscribers "
+                              f"after {self.p.wait_timeout_s:g} s")
+        if not self.pacing or self.count_publishers("/uv/window") == 0:
+            return True
+        if self.next_frame - self.last_window_index <= self.p.max_frames_ahead:
+            self._stalled_since = None
+            return True
+        self._stalled_since = self._stalled_since or time.monotonic()
+        if time.monotonic() - self._stalled_since > 5.0:  # downstream gone: do not hang
+            self.diag.problem("downstream_stalled", "/uv/window stopped advancing for 5 s; pacing off")
+            self.pacing = False
+        return False
+
+    def _tick(self) -> None:
+        if self.finished or not self._ready():
+            return
+        k = self.next_frame
+        frame = self.sim.frame(k)
+        stamp_ns = int(round(self.sim.frame_end_s(k) * 1e9))
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
+        self.frame_pub.publish(frame_to_msg(frame.counts, stamp_ns, k, self.sim.scenario.frame_period_s,
+                                            self.sim.scenario.bit_depth, frame.saturated_pixels))
+        self.truth_pub.publish(self._truth_msg(k, stamp_ns))
+        if frame.saturated_pixels:
+            self.diag.problem("saturated", f"frame {k}: {frame.saturated_pixels} saturated pixels")
+        else:
+            self.diag.ok(f"frame {k} of {self.sim.n_frames}")
+        self.diag.counters["frames"] += 1
+        self.next_frame += 1
+        if self.next_frame >= self.sim.n_frames:
+            self.timer.cancel()
+            self.finished = True
+            self.get_logger().info(f"engagement done: {self.next_frame} frames")
+
+    def _truth_msg(self, k: int, stamp_ns: int) -> EngagementTruth:
+        truth, sc, atm = self.sim.truth(k), self.sim.scenario, self.sim.atmosphere
+        msg = EngagementTruth(frame_index=k, tti_s=truth.tti_s, range_m=truth.range_m,
+                              closing_velocity_mps=sc.velocity_mps, intensity_mw_sr=sc.intensity_mw_sr,
+                              aoa_azimuth_rad=math.radians(sc.azimuth_deg),
+                              aoa_elevation_rad=math.radians(sc.elevation_deg),
+                              atmosphere_index=self.sim.atmosphere_index, ozone_ppb=atm.ozone_ppb,
+                              visibility_km=atm.visibility_km, arena=atm.arena, altitude_m=atm.altitude_m)
+        msg.header.stamp = ns_to_stamp(stamp_ns)
+        msg.header.frame_id = ARRAY_FRAME_ID
+        return msg
+
+
+def main(args=None) -> int:
+    return run(UvImagerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
