@@ -25,6 +25,7 @@ setup(
             "play = tti_bringup.play:main",
             "echo = tti_bringup.echo:main",
             "bag_info = tti_bringup.bag_info:main",
+            "bag_recover = tti_bringup.bag_recover:main",
             "pipeline = tti_bringup.pipeline:main",
             "demo = tti_bringup.demo:main",
         ],

@@ -14,6 +14,9 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
@@ -131,3 +134,53 @@ def split_msgtype(msgtype: str) -> tuple[str, str]:
     if not match:
         raise ValueError(f"message type {msgtype!r} is not of the form <package>/msg/<Name>")
     return match.group(1), match.group(2)
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """What recover_bag found: messages per topic, and where reading stopped."""
+
+    counts: dict
+    stopped_at: str
+
+
+def salvage_messages(mcap_path: str | Path):
+    """(schemas, channels, messages) readable from an MCAP file that may be cut short.
+
+    Reads record by record from the start and stops at the first record that is cut off or
+    corrupt (a writer killed without close() leaves its last chunk half written and no summary,
+    footer or metadata.yaml). Everything before that point is returned.
+    """
+    schemas, channels, messages = {}, {}, []
+    reason = "end of file"
+    with open(mcap_path, "rb") as stream:
+        try:
+            for record in StreamReader(stream, skip_magic=False).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    messages.append(record)
+        except (McapError, EOFError, ValueError, OSError) as err:  # the cut-off tail
+            reason = f"stopped at a damaged or cut-off record ({type(err).__name__})"
+    return schemas, channels, messages, reason
+
+
+def recover_bag(broken: str | Path, output: str | Path, compression: str = "zstd") -> Recovery:
+    """Rewrite the readable part of a bag whose recorder died (SIGKILL, power loss) as a complete bag.
+
+    Types come from the schemas embedded in the MCAP file itself, so no project code is needed.
+    """
+    (mcap_path,) = sorted(Path(broken).glob("*.mcap"))
+    schemas, channels, messages, reason = salvage_messages(mcap_path)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for schema in schemas.values():
+        store.register(get_types_from_msg(schema.data.decode(), schema.name))
+    writer = BagWriter(output, store, compression)
+    for channel in channels.values():
+        writer.add_topic(channel.topic, schemas[channel.schema_id].name)
+    for msg in messages:
+        writer.write(channels[msg.channel_id].topic, msg.log_time, msg.data)
+    writer.close()
+    return Recovery(dict(writer.counts), reason)

@@ -162,3 +162,32 @@ def test_echo_prints_a_live_message_of_each_type(type_name):
     docs = [d for d in yaml.safe_load_all(out) if d is not None]
     assert len(docs) == 1
     assert docs[0] == plain(msg)
+
+
+def test_sigkill_leaves_completed_chunks_that_recover(tmp_path):
+    """128 x 128 frames fill a 1 MB chunk every five: kill the recorder after 40, keep all but the last chunk."""
+    from tti_core.bagio import recover_bag, salvage_messages
+
+    path = tmp_path / "killed"
+    proc = spawn("tti_bringup", "record", "-p", f"output:={path}", "-p", "topics:=[/uv/frame]")
+    frames = [sample_messages(stamp_ns=10**9 + k * 10**7, n_pixels=128)[0] for k in range(40)]
+    with ros_context() as ctx:
+        node = rclpy.create_node("frame_source", context=ctx)
+        pub = node.create_publisher(type(frames[0]), "/uv/frame", 100)
+        assert spin_until(lambda: pub.get_subscription_count() > 0, [node], timeout_s=30)
+        for msg in frames:
+            pub.publish(msg)
+        pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
+        spin_until(lambda: False, [node], timeout_s=1.0)  # let the recorder write what it got
+        node.destroy_node()
+    proc.kill()
+    proc.communicate()
+    assert not (path / "metadata.yaml").exists()
+    _, _, salvaged, _ = salvage_messages(next(path.glob("*.mcap")))
+    assert 30 <= len(salvaged) < 40  # all but the chunk being filled
+    result = recover_bag(path, tmp_path / "recovered")
+    assert result.counts == {"/uv/frame": len(salvaged)}
+    got = read_rosbags(tmp_path / "recovered")
+    assert got == read_mcap(tmp_path / "recovered")
+    want = [("/uv/frame", 10**9 + k * 10**7, plain(m)) for k, m in enumerate(frames[:len(salvaged)])]
+    assert got == want

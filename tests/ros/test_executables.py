@@ -20,8 +20,10 @@ pytestmark = pytest.mark.ros
 
 PROJECT_PACKAGES = ("tti_sensor_sim", "tti_estimator", "tti_bringup")
 
-#: Offline command-line tools (no ROS node): tested where their job is.
-OFFLINE_TOOLS = {("tti_bringup", "bag_info")}
+#: Command-line tools that are not one node (offline bag tools; runners of many nodes): tested
+#: where their job is.
+OFFLINE_TOOLS = {("tti_bringup", "bag_info"), ("tti_bringup", "bag_recover"), ("tti_bringup", "pipeline"),
+                 ("tti_bringup", "demo")}
 
 
 def start_arguments(tmp_path):
