@@ -59,6 +59,8 @@ class PoissonGrowthGlm:
         self.t_model_s = t_model_s
         self.background = background_per_frame
         self._total = counts.sum()
+        self._start_weights = np.maximum(counts - background_per_frame, 0.0) + 0.5  # y of start()
+        self._start_log = np.log(self._start_weights)
 
     def _terms(self, tti_s, ln_c1, c2):
         """tau, eta, signal s = exp(eta) and mean mu, each tti_s.shape + (n,)."""
@@ -69,8 +71,8 @@ class PoissonGrowthGlm:
 
     def start(self, basis: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(ln c1, c2) per row from weighted least squares on ln(n - b + 1/2): the usual GLM start."""
-        y = np.maximum(self.counts - self.background, 0.0) + 0.5
-        z = np.log(y) - offset
+        y = self._start_weights
+        z = self._start_log - offset
         s0, s1, s2 = y.sum(), basis[..., 1, :] @ y, basis[..., 2, :] @ y
         z0, z1 = z @ y, np.einsum("...j,...j->...", z, basis[..., 1, :] * y)
         det = s0 * s2 - s1 * s1
@@ -118,7 +120,9 @@ class PoissonGrowthGlm:
         done = np.zeros(tti_s.shape, bool)  # rows with no finite direction or no descent left
         for step in range(1, MAX_STEPS + 1):
             d0, d1, decrement = newton_direction(*terms, free)
-            done |= ~np.isfinite(decrement) | (nll - 0.5 * decrement > np.min(nll) + irrelevant_above)
+            done |= ~np.isfinite(decrement)
+            if irrelevant_above < math.inf:
+                done |= nll - 0.5 * decrement > nll.min() + irrelevant_above
             if done.any():
                 d0, d1, decrement = (np.where(done, 0.0, x) for x in (d0, d1, decrement))
             if decrement.max() < tolerance:  # last step: the quadratic model is near exact

@@ -28,6 +28,7 @@ counts the TTIs at which the profile was evaluated (scan and refinement).
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq
@@ -102,8 +103,8 @@ def _check_bounds(name: str, bounds, low=None, high=None, unit="") -> tuple[floa
 
 def _posterior_band_mass(ln_t: np.ndarray, drop: np.ndarray, centre: float) -> float:
     """Share of exp(-drop) over ln_t within ln(centre (1 +- band)); drop piecewise linear in ln_t."""
-    edges = np.log(centre * np.array([1.0 - CONFIDENCE_BAND, 1.0 + CONFIDENCE_BAND]))
-    knots = np.sort(np.concatenate([ln_t, np.clip(edges, ln_t[0], ln_t[-1])]))
+    edges = (math.log(centre * (1.0 - CONFIDENCE_BAND)), math.log(centre * (1.0 + CONFIDENCE_BAND)))
+    knots = np.sort(np.concatenate([ln_t, [min(max(edge, ln_t[0]), ln_t[-1]) for edge in edges]]))
     d = np.interp(knots, ln_t, drop)
     width, d0, d1 = np.diff(knots), d[:-1], d[1:]
     rise = d1 - d0
@@ -112,6 +113,14 @@ def _posterior_band_mass(ln_t: np.ndarray, drop: np.ndarray, centre: float) -> f
                             (np.exp(-d0) - np.exp(-d1)) / np.where(small, 1.0, rise))
     inside = (knots[:-1] >= edges[0] - 1e-12) & (knots[1:] <= edges[1] + 1e-12)
     return min(1.0, float(cell[inside].sum() / cell.sum()))
+
+
+@lru_cache(maxsize=8)
+def _scan_grid_s(lo_s: float, hi_s: float) -> np.ndarray:
+    """The scan's TTIs: geometric from lo_s to hi_s, neighbours at most GRID_RATIO apart (read-only)."""
+    grid_s = np.geomspace(lo_s, hi_s, max(3, math.ceil(math.log(hi_s / lo_s) / math.log(GRID_RATIO)) + 1))
+    grid_s.flags.writeable = False
+    return grid_s
 
 
 def _refine(profile: _Profile, best: int) -> tuple[float, Status]:
@@ -161,7 +170,8 @@ def _interval_end(profile: _Profile, deviance: np.ndarray, critical: float, tti_
 def _confidence(grid_s: np.ndarray, deviance: np.ndarray, tti_s: float) -> float:
     """P(|TTI - tti_s| <= 0.2 tti_s) under the normalised profile likelihood, flat in ln T."""
     at = int(np.searchsorted(grid_s, tti_s))
-    return _posterior_band_mass(np.log(np.insert(grid_s, at, tti_s)), np.insert(deviance / 2.0, at, 0.0), tti_s)
+    ln_t = np.log(np.concatenate([grid_s[:at], [tti_s], grid_s[at:]]))
+    return _posterior_band_mass(ln_t, np.concatenate([deviance[:at] / 2.0, [0.0], deviance[at:] / 2.0]), tti_s)
 
 
 def fit_profile(counts, t_s, *, frame_period_s: float = 0.01, background_per_frame: float = 0.0,
@@ -181,9 +191,8 @@ def fit_profile(counts, t_s, *, frame_period_s: float = 0.01, background_per_fra
     if isinstance(window, TtiEstimate):
         return window
     glm = PoissonGrowthGlm(window.counts, window.t_model_s, background)
-    n_grid = max(3, math.ceil(math.log(hi_s / lo_s) / math.log(GRID_RATIO)) + 1)
     with np.errstate(all="ignore"):
-        profile = _Profile(glm, c2_bounds, np.geomspace(lo_s, hi_s, n_grid))
+        profile = _Profile(glm, c2_bounds, _scan_grid_s(lo_s, hi_s))
         best = int(np.argmin(profile.scan.nll))
         tti_s, status = _refine(profile, best)
         fit, held = profile.at(tti_s)
