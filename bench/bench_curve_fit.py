@@ -5,8 +5,9 @@ Times curve_fit/thesis, curve_fit/profile and scipy.optimize.curve_fit (Levenber
 the same log data and log model, eq. 4.14, from the thesis's own initial guess) on the same
 seeded Poisson windows of the realistic range (TTI 2 to 6 s, k 1.5e-3 to 3e-3 /m, v 250 to
 750 m/s, 10 to 1000 counts in the last frame). Writes bench/results/curve_fit.json and prints
-a table with the median, p90, the ratio to curve_fit and to the thesis's 0.3 s per estimate on
-a DEC Alpha (thesis 5.2.3). The machine is shared: its load average is recorded beside the times.
+a table with the median, p90, the median of each window's best repeat, the ratio to curve_fit
+and to the thesis's 0.3 s per estimate on a DEC Alpha (thesis 5.2.3). The machine may be
+shared: its load average is recorded beside the times.
 """
 import os
 
@@ -53,15 +54,15 @@ def scipy_curve_fit(counts: np.ndarray) -> bool:
 
 
 def latencies_s(fn, windows, repeats: int) -> tuple[np.ndarray, list]:
-    """Wall time of every fn(window) call over `repeats` passes (after one warm-up), and the results."""
+    """Wall time (repeats, windows) of every fn(window) call (after one warm-up), and the results."""
     fn(windows[0])
-    times, results = [], []
-    for _ in range(repeats):
-        for counts in windows:
+    times, results = np.empty((repeats, len(windows))), []
+    for r in range(repeats):
+        for w, counts in enumerate(windows):
             start = time.perf_counter()
             results.append(fn(counts))
-            times.append(time.perf_counter() - start)
-    return np.array(times), results
+            times[r, w] = time.perf_counter() - start
+    return times, results
 
 
 def main(argv=None) -> int:
@@ -81,6 +82,7 @@ def main(argv=None) -> int:
     for name, fn in methods.items():
         times, ok = latencies_s(fn, windows, args.repeats)
         rows[name] = {"median_ms": float(np.median(times) * 1e3), "p90_ms": float(np.percentile(times, 90) * 1e3),
+                      "best_of_repeats_median_ms": float(np.median(times.min(axis=0)) * 1e3),
                       "result_fraction": float(np.mean(ok))}
     baseline = rows["scipy.optimize.curve_fit (eq. 4.14, log data)"]["median_ms"]
     for row in rows.values():
@@ -97,10 +99,13 @@ def main(argv=None) -> int:
     out = write("curve_fit", result)
     print(f"{args.windows} windows x {args.repeats} repeats, {STAMPS_S.size} frames each; load average "
           f"{before['load_average_1min']:.2f} before, {result['machine_after']['load_average_1min']:.2f} after")
-    print(f"{'method':48s} {'median ms':>10s} {'p90 ms':>8s} {'/ curve_fit':>12s} {'x DEC Alpha':>12s} {'result':>7s}")
+    print(f"{'method':46s} {'median ms':>9s} {'p90 ms':>7s} {'best-of ms':>10s} {'/ curve_fit':>11s} "
+          f"{'x DEC Alpha':>11s} {'result':>7s}")
     for name, row in rows.items():
-        print(f"{name:48s} {row['median_ms']:10.3f} {row['p90_ms']:8.3f} {row['ratio_to_curve_fit']:12.2f} "
-              f"{row['speedup_vs_dec_alpha']:12.0f} {row['result_fraction']:7.1%}")
+        print(f"{name:46s} {row['median_ms']:9.3f} {row['p90_ms']:7.3f} {row['best_of_repeats_median_ms']:10.3f} "
+              f"{row['ratio_to_curve_fit']:11.2f} {row['speedup_vs_dec_alpha']:11.0f} {row['result_fraction']:7.1%}")
+    print("best-of: median over windows of each window's fastest repeat (less exposed to other jobs); "
+          "ratios from the medians")
     print("result: an estimate (profile), a converged fit (thesis), a finite fit returned (curve_fit)")
     print(f"wrote {out}")
     return 0
