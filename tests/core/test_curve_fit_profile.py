@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 from curve_fit_cases import (FRAME_PERIOD_S, NOISE_FREE_CASES, STAMPS_S, GrowthCase, bad_window_cases,
-                             check_bad_window, fit_quietly, seeded_fits)
+                             check_bad_window, draw_case, fit_quietly, seeded_fits)
 from scipy.optimize import minimize
 from scipy.stats import binom
 
@@ -88,12 +88,17 @@ def test_estimate_fields():
 
 
 def test_interval_ends_are_where_the_deviance_reaches_the_critical_value():
-    counts = poisson_window(GrowthCase(2.0, -1.5, 100.0), seed=7)
-    est = fit_profile(counts, STAMPS_S)
-    glm = PoissonGrowthGlm(counts, T_MODEL_S)
-    nll_max = glm.fit(np.array([est.tti_s])).nll[0]
-    deviance = 2 * (glm.fit(np.array([est.interval_lower_s, est.interval_upper_s])).nll - nll_max)
-    np.testing.assert_allclose(deviance, 2.705543, atol=0.02)  # chi2_1 at 0.90
+    """The Hermite-interpolated ends against exact profile fits there, over seeded windows."""
+    rng, errors = np.random.default_rng(23), []
+    for _ in range(100):
+        counts = rng.poisson(draw_case(rng).means())
+        est = fit_profile(counts, STAMPS_S)
+        ends = [end for end in (est.interval_lower_s, est.interval_upper_s) if 0 < end < math.inf]
+        glm = PoissonGrowthGlm(counts.astype(float), T_MODEL_S)
+        deviance = 2 * (glm.fit(np.array(ends)).nll - glm.fit(np.array([est.tti_s])).nll[0])
+        errors.extend(np.abs(deviance - 2.705543))  # chi2_1 at 0.90
+    print(f"\nLR interval ends of 100 windows: |deviance - 2.7055| at most {max(errors):.4f}")
+    assert max(errors) < 0.02
 
 
 def test_a_wider_level_gives_a_wider_interval():
