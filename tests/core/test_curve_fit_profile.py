@@ -65,6 +65,12 @@ def test_noise_free_recovery(case):
     assert est.fit_cost < 1e-8
 
 
+def test_noise_free_worst_case():
+    worst = max(abs(fit_profile(case.means(), STAMPS_S).tti_s / case.tti_s - 1) for case in NOISE_FREE_CASES)
+    print(f"\nprofile fitter, noise-free: max relative error of c3 over {len(NOISE_FREE_CASES)} cases {worst:.1e}")
+    assert worst < 1e-6
+
+
 def test_noise_free_recovery_with_background():
     case = GrowthCase(2.0, -1.0, 50.0)
     est = fit_profile(case.means() + 3.0, STAMPS_S, background_per_frame=3.0)

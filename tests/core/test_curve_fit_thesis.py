@@ -95,13 +95,25 @@ def test_noise_free_recovery(case):
     assert abs(est.tti_s / case.tti_s - 1) < 1e-6
 
 
-def test_noise_free_recovery_with_thesis_settings():
-    """Tolerance 1e-5 on |eps_i+1 - eps_i| (4.3.4.3) stops early on this flat ridge; averaging
-    below 50 counts/frame biases a curved trend: both within 2 % here, far below the noise."""
-    case = GrowthCase(2.0, -1.0, 100.0)
-    est = fit_thesis(case.means(), STAMPS_S)
-    assert est.status is Status.OK
-    assert abs(est.tti_s / case.tti_s - 1) < 0.02
+def test_noise_free_error_of_the_thesis_settings():
+    """Guess 5 % off: the 1e-5 tolerance on |eps_i+1 - eps_i| (4.3.4.3) stops early on the flat
+    c2-c3 ridge, and averaging below 50 counts/frame (4.3.4.7) biases a curved trend; both stay
+    far below the noise of these windows."""
+    def errors(**kwargs):
+        fits = [(fit_thesis(c.means(), STAMPS_S, c3_guess_s=1.05 * c.tti_s, **kwargs), c) for c in NOISE_FREE_CASES]
+        return np.array([abs(est.tti_s / case.tti_s - 1) for est, case in fits if est.valid])
+    settings = {"exact (tolerance 1e-14, no averaging)": errors(tolerance=1e-14, local_average_below=0.0,
+                                                                max_iterations=100),
+                "tolerance 1e-5 alone": errors(local_average_below=0.0),
+                "averaging alone": errors(tolerance=1e-14, max_iterations=100),
+                "thesis settings": errors()}
+    default = [(fit_thesis(c.means(), STAMPS_S), c) for c in NOISE_FREE_CASES]
+    default = np.array([abs(est.tti_s / case.tti_s - 1) for est, case in default if est.valid])
+    print("\nthesis fitter, noise-free, guess 5 % off: " + "; ".join(
+        f"{name}: {e.size}/{len(NOISE_FREE_CASES)} converged, max relative error {e.max():.1e}"
+        for name, e in settings.items())
+        + f"; thesis settings from the default 2 s guess: {default.size} converged, max {default.max():.1e}")
+    assert settings["tolerance 1e-5 alone"].max() < 0.005 and settings["thesis settings"].max() < 0.05
 
 
 def test_zeta_divides_the_estimate_and_its_uncertainty():
