@@ -194,6 +194,18 @@ def test_noise_free_basin_is_narrow():
     assert converged[1.3] < len(NOISE_FREE_CASES) / 2 and converged[1.5] == 0
 
 
+def test_a_strict_abort_rule_would_narrow_the_basin(monkeypatch):
+    """Aborting on the first growth (against the thesis's "not necessarily monotonically")."""
+    def converged(growths):
+        monkeypatch.setattr(curve_fit_thesis, "ABORT_AFTER_GROWTHS", growths)
+        return {f: sum(fit_thesis(c.means(), STAMPS_S, c3_guess_s=f * c.tti_s).valid for c in NOISE_FREE_CASES)
+                for f in (0.95, 1.05)}
+    strict, ours = converged(1), converged(2)
+    print(f"\nthesis fitter, noise-free, converged of 12 at guess / truth 0.95, 1.05: abort on the first growth "
+          f"{strict[0.95]}, {strict[1.05]}; after two successive growths {ours[0.95]}, {ours[1.05]}")
+    assert strict[0.95] < ours[0.95] and strict[1.05] < ours[1.05]
+
+
 def convergence_runs(runs: int, seed: int) -> tuple[float, np.ndarray, np.ndarray]:
     """Converged fraction of seeded windows of draw_case; relative errors and Wald coverage of those."""
     converged = [(est.tti_s / case.tti_s - 1, est.interval_lower_s <= case.tti_s <= est.interval_upper_s)
