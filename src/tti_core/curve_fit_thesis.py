@@ -27,8 +27,13 @@ Data handling the thesis leaves open, and our choices:
   counts is replaced by that mean (and its time by the mean time). 11 frames (0.11 s, 5.5 % of
   a 200-frame window) turn the 30 to 40 counts/frame at which the thesis saw Newton-Raphson
   diverge into >= 330 counts per point (log noise 0.055 instead of 0.17), while the curvature
-  bias of a centred mean stays below 1e-3 of U for |d ln U/dt| <= 3 /s. Near the ends the
-  window shrinks symmetrically so it stays centred.
+  bias of a centred mean, (W d ln U/dt)^2 / 24, stays below 5e-3 of U for |d ln U/dt| <= 3 /s
+  (on noise-free windows it still moves c3 by up to 2 %: a bias the trend's curvature turns
+  into TTI). Near the ends the window shrinks symmetrically so it stays centred.
+- Abort rule (4.3.4.2): both |c_i+1 - c_i| (Euclidean, over p) and |eps_i+1 - eps_i| "generally
+  (though not necessarily monotonically) decrease", so one growth is tolerated and the second
+  in a row aborts; c3 behind the last frame is DIVERGED too.
+- Initial guess: c3_guess_s, default 2 s (one window length; the thesis's guess is "arbitrary").
 - Zeros: log(0) is undefined, so a (possibly averaged) value of 0 is replaced by half a count
   over its averaging window, 0.5 / m counts/frame, before the log.
 - The thesis's wavelength correction zeta (4.3.4.5) divides the estimate (default 1.0: none).
