@@ -9,7 +9,10 @@ l_p(T) is then searched in one dimension (estimation-notes 2.5, 2.6):
 2. Brent's method (scipy brentq) on the profile score d l_p / dT in the scan cell where it
    changes sign (the score is analytic by the envelope theorem); if the scan's best point is on
    a search bound and the score points outward, the estimate is that bound, status AT_BOUND;
-3. standard error from the observed profile information -d2 l_p / dT2 at the optimum;
+   where the score does not change sign round the best point (a flat profile: no signal above
+   the background) the scan's best TTI is kept, AT_BOUND if it is a bound;
+3. standard error from the observed profile information -d2 l_p / dT2 at the optimum (inf if
+   that curvature is not positive);
 4. the likelihood-ratio interval {T : 2 (l_max - l_p(T)) <= chi2_1(level)} around the optimum:
    each end lies in the first scan cell beyond which the deviance exceeds the critical value,
    where brentq solves the cubic Hermite interpolant of the deviance (exact values and exact
