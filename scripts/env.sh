@@ -5,6 +5,8 @@
 # `ros2 topic echo` and `ros2 bag record|play|info` on the project's own tools.
 _tti_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# the canonical set and other built caches live in the checkout (make clean removes them)
+export TTI_CACHE_DIR=${TTI_CACHE_DIR:-$_tti_root/build/cache}
 export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
 if [ ! -f "$_tti_root/install/setup.bash" ]; then
   echo "env.sh: $_tti_root/install/setup.bash is missing: run 'make setup' first" >&2

@@ -1,0 +1,115 @@
+"""param_match and curve_fit nodes: ring or window sums in over real topics, estimates out,
+equal to what the library returns for the same windows; resets on gaps; bad sums reported."""
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+import rclpy  # noqa: E402
+
+from pipeline_tools import close, make_node  # noqa: E402
+from rostools import ros_context, spin_until  # noqa: E402
+from tti_core.atmosphere import preset  # noqa: E402
+from tti_core.canonical_set import load_canonical_set  # noqa: E402
+from tti_core.curve_fit_profile import fit_profile  # noqa: E402
+from tti_core.curve_fit_thesis import fit_thesis  # noqa: E402
+from tti_core.param_match import ESTIMATORS  # noqa: E402
+from tti_core.signal_model import SignalModel, ring_bin_means, window_frame_means  # noqa: E402
+from tti_estimator.curve_fit import CurveFitNode  # noqa: E402
+from tti_estimator.param_match import ParamMatchNode  # noqa: E402
+from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate  # noqa: E402
+from tti_ros.conversions import ns_to_stamp, stamp_to_ns  # noqa: E402
+
+pytestmark = pytest.mark.ros
+T0_NS = 5 * 10**9
+MODEL = SignalModel(preset(5))
+
+
+def bins_msgs(n_bins=25, seed=1, intensity=50.0, v=500.0, range_end=1500.0):
+    """n_bins consecutive /uv/rings messages of a Poisson draw from the signal model."""
+    means = ring_bin_means(MODEL, intensity, v, range_end, n_bins=n_bins)
+    z = np.random.default_rng(seed).poisson(means)
+    msgs = []
+    for b in range(n_bins):
+        m = RingSums(first_frame_index=10 * b, last_frame_index=10 * b + 9, frames_binned=10, integration_time_s=0.1,
+                     ring_inner_radius_deg=[0.0, 2.5, 14.0], ring_outer_radius_deg=[2.5, 14.0, 45.0],
+                     sums=[int(x) for x in z[b]], pixels=[20, 900, 8000])
+        m.header.stamp = ns_to_stamp(T0_NS + (b + 1) * 10**8)
+        msgs.append(m)
+    return msgs, z
+
+
+def window_msgs(n_frames=230, seed=2, intensity=50.0, v=500.0, range_end=1200.0):
+    means = window_frame_means(MODEL, intensity, v, range_end, n_frames=n_frames)
+    counts = np.random.default_rng(seed).poisson(means)
+    msgs = []
+    for k in range(n_frames):
+        m = RingSums(first_frame_index=k, last_frame_index=k, frames_binned=1, integration_time_s=0.01,
+                     ring_inner_radius_deg=[0.0], ring_outer_radius_deg=[10.0], sums=[int(counts[k])], pixels=[300])
+        m.header.stamp = ns_to_stamp(T0_NS + (k + 1) * 10**7)
+        msgs.append(m)
+    return msgs, counts
+
+
+def run_node(node_cls, topic, family, msgs, expected_count, **params):
+    with ros_context() as ctx:
+        probe = rclpy.create_node("probe", context=ctx)
+        node = make_node(node_cls, ctx, **params)
+        pairs = {}
+        probe.create_subscription(TtiEstimate, f"/tti/{family}/estimate",
+                                  lambda m: pairs.setdefault(stamp_to_ns(m.header.stamp), [None, None]).__setitem__(0, m), 100)
+        probe.create_subscription(TtiConfidence, f"/tti/{family}/confidence",
+                                  lambda m: pairs.setdefault(stamp_to_ns(m.header.stamp), [None, None]).__setitem__(1, m), 100)
+        pub = probe.create_publisher(RingSums, topic, 1000)
+        nodes = [probe, node]
+        assert spin_until(lambda: pub.get_subscription_count() and node.est_pub.get_subscription_count()
+                          and node.conf_pub.get_subscription_count(), nodes)
+        queue = list(msgs)
+        probe.create_timer(0.0, lambda: pub.publish(queue.pop(0)) if queue else None)  # one per turn, like a live stream
+        complete = lambda: sum(e is not None and c is not None for e, c in pairs.values()) == expected_count  # noqa: E731
+        assert spin_until(complete, nodes, timeout_s=60), f"{len(pairs)} of {expected_count} estimates"
+        diag = dict(node.diag.counters)
+        close([node, probe])
+    return {k: v for k, v in sorted(pairs.items())}, diag
+
+
+@pytest.mark.parametrize("method", ["poisson", "thesis"])
+def test_param_match_node_equals_the_library(method):
+    msgs, z = bins_msgs()
+    got, _ = run_node(ParamMatchNode, "/uv/rings", "param_match", msgs, expected_count=6, method=method)
+    cset = load_canonical_set()
+    for i, (stamp, (est, conf)) in enumerate(got.items()):
+        assert stamp == T0_NS + (20 + i) * 10**8
+        lib = ESTIMATORS[f"param_match/{method}"](z[i:i + 20], cset)
+        assert est.method == lib.method and est.status == lib.status
+        assert (est.tti_s, est.range_m, est.closing_velocity_mps, est.atmosphere_index) == \
+            (lib.tti_s, lib.range_m, lib.velocity_mps, lib.atmosphere_index)
+        assert (conf.interval_lower_s, conf.interval_upper_s, conf.confidence) == pytest.approx(
+            (lib.interval_lower_s, lib.interval_upper_s, lib.confidence), nan_ok=True, rel=0, abs=0)
+        assert est.frames_used == 20 and stamp_to_ns(est.window_start) == T0_NS + i * 10**8
+
+
+@pytest.mark.parametrize("method,fit", [("profile", fit_profile), ("thesis", fit_thesis)])
+def test_curve_fit_node_equals_the_library(method, fit):
+    msgs, counts = window_msgs()
+    got, _ = run_node(CurveFitNode, "/uv/window", "curve_fit", msgs, expected_count=4, method=method)
+    ends = [k for k in range(199, 230) if (k + 1) % 10 == 0]
+    assert [s for s in got] == [T0_NS + (k + 1) * 10**7 for k in ends]
+    for k, (est, conf) in zip(ends, got.values()):
+        stamps_ns = T0_NS + (np.arange(k - 199, k + 1) + 1) * 10**7
+        t_s = (stamps_ns - stamps_ns[-1]) * 1e-9  # as the node derives them from the header stamps
+        lib = fit(counts[k - 199:k + 1], t_s, frame_period_s=0.01)
+        assert est.status == lib.status
+        assert est.tti_s == lib.tti_s or (np.isnan(est.tti_s) and np.isnan(lib.tti_s))
+        assert conf.interval_lower_s == lib.interval_lower_s or np.isnan(lib.interval_lower_s)
+
+
+def test_a_gap_resets_the_window_and_bad_sums_are_reported():
+    msgs, _ = bins_msgs(n_bins=40)
+    del msgs[12]  # a lost bin: the window restarts at bin 13, full again at bin 32
+    bad = RingSums(first_frame_index=999, last_frame_index=999, frames_binned=0, integration_time_s=float("nan"),
+                   sums=[1, 2])
+    bad.header.stamp = ns_to_stamp(T0_NS)
+    msgs.insert(3, bad)  # a malformed message early on: skipped, reported, window reset
+    got, diag = run_node(ParamMatchNode, "/uv/rings", "param_match", msgs, expected_count=8, method="thesis")
+    assert list(got) == [T0_NS + (b + 1) * 10**8 for b in range(32, 40)]
+    assert diag["bad_message"] == 1 and diag["window_reset"] >= 1
