@@ -90,8 +90,9 @@ class Monitor(Node):
                   msg.interval_upper_s, msg.interval_level, self.truth.get(stamp, math.nan))
         self.rows.append(row)
         self.latest[family] = row
-        if self._t0 is not None and (stamp - self._t0) * 1e-9 >= self._next_print and stamp in self.truth:
-            self._next_print += PRINT_EVERY_S
+        elapsed_s = (stamp - self._t0) * 1e-9 if self._t0 is not None else -1.0
+        if elapsed_s >= self._next_print and stamp in self.truth:
+            self._next_print = (math.floor(elapsed_s / PRINT_EVERY_S + 1e-9) + 1) * PRINT_EVERY_S
             self._print_row(stamp)
 
     def _print_row(self, stamp: int) -> None:
@@ -101,19 +102,22 @@ class Monitor(Node):
 
 
 def format_estimate(row: Row | None, at_s: float) -> str:
-    """'tti [lower, upper]' of an estimate carried from its stamp to at_s."""
+    """'tti [lower, upper]' of an estimate carried from its stamp to at_s (or '>= lower' when the
+    interval is one-sided)."""
     if row is None:
         return "-"
     if not row.valid:
         return f"(status {row.status})"
     shift = at_s - row.stamp_s
-    upper = "inf" if math.isinf(row.upper_s) else f"{row.upper_s - shift:.1f}"
-    interval = f" [{row.lower_s - shift:.1f}, {upper}]" if math.isfinite(row.lower_s) else ""
+    if math.isinf(row.upper_s):  # a one-sided interval: the data bound TTI from below only
+        return f">= {row.lower_s - shift:.1f}"
+    interval = f" [{row.lower_s - shift:.1f}, {row.upper_s - shift:.1f}]" if math.isfinite(row.lower_s) else ""
     return f"{row.tti_s - shift:.2f}{interval}"
 
 
 def summarize(rows: list[Row], families: list[str]) -> list[str]:
-    """Per estimator: estimates, availability, rms error against the truth, interval coverage."""
+    """Per estimator: availability, rms error against the truth (of the estimates with a two-sided
+    interval: a one-sided one only bounds TTI from below), interval coverage."""
     lines = []
     for family in families:
         mine = [r for r in rows if r.family == family and math.isfinite(r.true_tti_s)]
@@ -121,11 +125,15 @@ def summarize(rows: list[Row], families: list[str]) -> list[str]:
         if not mine:
             lines.append(f"{LABELS[family]:>12}: no estimates")
             continue
-        rms = math.sqrt(sum((r.tti_s - r.true_tti_s) ** 2 for r in valid) / len(valid)) if valid else math.nan
-        bounded = [r for r in valid if math.isfinite(r.lower_s)]
-        covered = sum(r.lower_s <= r.true_tti_s <= r.upper_s for r in bounded)
-        coverage = f"{covered / len(bounded):.0%} of {len(bounded)} intervals cover the truth" if bounded else "no intervals"
-        lines.append(f"{LABELS[family]:>12}: {len(valid)}/{len(mine)} valid, rms error {rms:.2f} s, {coverage}")
+        two_sided = [r for r in valid if not math.isinf(r.upper_s)]
+        rms = math.sqrt(sum((r.tti_s - r.true_tti_s) ** 2 for r in two_sided) / len(two_sided)) if two_sided else math.nan
+        with_interval = [r for r in valid if math.isfinite(r.lower_s)]
+        covered = sum(r.lower_s <= r.true_tti_s <= r.upper_s for r in with_interval)
+        coverage = (f"{covered / len(with_interval):.0%} of {len(with_interval)} intervals cover the truth"
+                    if with_interval else "no intervals")
+        one_sided = len(valid) - len(two_sided)
+        lines.append(f"{LABELS[family]:>12}: {len(valid)}/{len(mine)} valid ({one_sided} one-sided), rms error of "
+                     f"the rest {rms:.2f} s, {coverage}")
     return lines
 
 

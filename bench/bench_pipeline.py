@@ -1,0 +1,106 @@
+"""Live pipeline across processes: uv_imager (real time, 100 Hz, six 128 x 128 sensors) ->
+aoa_rings, with the recorder, for a while; dropped frames, CPU per node, latency from frame
+stamp to /uv/window arrival, bag size per second.
+
+    scripts/run.sh python bench/bench_pipeline.py --seconds 60
+
+Frames are stamped from the clock (stamp_from_clock: the end of integration, before the frame
+is rendered), so latency = arrival of the /uv/window message here minus its frame's stamp: it
+counts rendering, publishing, the ring node and two DDS hops. CPU from /proc/<pid>/stat over
+the run, as a fraction of one core. Writes bench/results/pipeline.json.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from ament_index_python.packages import get_package_prefix
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_results import machine, write  # noqa: E402
+from tti_msgs.msg import RingSums, UvFrame  # noqa: E402
+from tti_ros.conversions import stamp_to_ns  # noqa: E402
+
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
+
+
+def spawn(package: str, exe: str, *params: str) -> subprocess.Popen:
+    path = os.path.join(get_package_prefix(package), "lib", package, exe)
+    args = [path, "--ros-args"] + [a for p in params for a in ("-p", p)]
+    return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    opts = parser.parse_args()
+    n_frames = int(opts.seconds * 100)
+    bag = Path(tempfile.mkdtemp()) / "bag"
+    rclpy.init()
+    node = rclpy.create_node("bench_monitor")
+    latency_ms, windows, frames_seen = [], [], [0]
+    node.create_subscription(RingSums, "/uv/window", lambda m: (
+        latency_ms.append((time.time_ns() - stamp_to_ns(m.header.stamp)) * 1e-6), windows.append(m.last_frame_index)),
+        1000)
+    node.create_subscription(UvFrame, "/uv/frame", lambda m: frames_seen.__setitem__(0, frames_seen[0] + 1), 100)
+    procs = {"record": spawn("tti_bringup", "record", f"output:={bag}", "topics:=[/uv/frame,/uv/rings,/uv/window]"),
+             "aoa_rings": spawn("tti_estimator", "aoa_rings")}
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and (node.count_publishers("/uv/window") < 1 or node.count_subscribers("/uv/frame") < 2):
+        rclpy.spin_once(node, timeout_sec=0.1)
+    # a long, slow, bright engagement: a source in view for the whole run
+    sim = spawn("tti_sensor_sim", "uv_imager", "intensity_mw_sr:=500.0", "velocity_mps:=20.0",
+                f"start_range_m:={20.0 * opts.seconds + 500.0}", "atmosphere:=1", "stop_range_m:=100.0",
+                f"duration_s:={opts.seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=3")
+    procs["uv_imager"] = sim
+    cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
+    wall0 = time.monotonic()
+    while True:  # wait4 keeps the simulator's CPU time, which /proc loses when it exits
+        pid, _status, usage = os.wait4(sim.pid, os.WNOHANG)
+        if pid:
+            break
+        rclpy.spin_once(node, timeout_sec=0.05)
+    wall = time.monotonic() - wall0
+    sim_cpu = usage.ru_utime + usage.ru_stime - cpu0.pop("uv_imager")
+    end = time.monotonic() + 3.0
+    while time.monotonic() < end and len(windows) < n_frames:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    cpu = {name: cpu_seconds(procs[name].pid) - cpu0[name] for name in cpu0}
+    cpu["uv_imager"] = sim_cpu
+    for name in ("aoa_rings", "record"):
+        procs[name].send_signal(signal.SIGINT)
+        procs[name].wait(timeout=30)
+    size = sum(f.stat().st_size for f in bag.iterdir())
+    lat = np.array(latency_ms)
+    results = {
+        "seconds": opts.seconds, "frames_published": n_frames, "frames_received_here": frames_seen[0],
+        "windows_received": len(windows), "dropped_frames": n_frames - len(set(windows)),
+        "latency_ms_median": float(np.median(lat)), "latency_ms_p99": float(np.percentile(lat, 99)),
+        "cpu_fraction_of_one_core": {name: c / wall for name, c in cpu.items()},
+        "bag_mb_per_s": size / 1e6 / opts.seconds,
+        "qos": "reliable, keep_last 100 (frames), 200 (sums); Fast DDS defaults (shared memory on one host)",
+        "machine": machine(),
+    }
+    node.destroy_node()
+    rclpy.shutdown()
+    write("pipeline", results)
+    for key, value in results.items():
+        print(f"{key}: {value}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
