@@ -22,9 +22,10 @@ from tti_core.validation import check_choice, check_int, check_range
 
 #: Window length both streams of a case cover: 20 bins of 10 frames = 200 frames of 10 ms.
 WINDOW_S = 2.0
-#: Ranges the physics tables cover (scattering_tables TABLE_RANGE_MIN_M, _MAX_M, with margin for
-#: the finite differences of the bound): the whole window must lie inside.
+#: Ranges the physics tables cover (scattering_tables TABLE_RANGE_MIN_M, _MAX_M, with a margin):
+#: the whole window must lie inside, and inside its atmosphere's table (window_reach_m).
 RANGE_LIMITS_M = (50.0, 9500.0)
+REACH_MARGIN = 1e-3
 VELOCITY_LIMITS_MPS = (10.0, 3000.0)
 INTENSITY_LIMITS_MW_SR = (1e-3, 1e5)
 MAX_REPS = 100_000
@@ -138,14 +139,25 @@ def case_from_row(row: dict[str, str], where: str) -> Case:
             values[field] = _integer(column, _given(row, column), 1, MAX_REPS)
         column = "range_m"
         start_m = values["range_m"] + WINDOW_S * values["velocity_mps"]
-        if start_m > RANGE_LIMITS_M[1]:
+        reach_m = window_reach_m(values)
+        if start_m > reach_m:
             raise ValueError(f"range_m = {values['range_m']:g} with velocity_mps = {values['velocity_mps']:g} "
-                             f"puts the window's start at {start_m:g} m: accepted up to {RANGE_LIMITS_M[1]:g} m")
+                             f"puts the window's start at {start_m:g} m: accepted up to {reach_m:g} m in this "
+                             "atmosphere (its scattering table's reach)")
     except CaseError:
         raise
     except ValueError as err:
         raise CaseError(f"{where}, column {column}: {err}") from None
     return Case(**values)
+
+
+def window_reach_m(values: dict) -> float:
+    """The farthest range a window may start at: RANGE_LIMITS_M[1], or less where the atmosphere's
+    scattering table stops sooner (low visibility), with a margin for the bound's finite differences."""
+    from tti_core.scattering_tables import table_for
+
+    atmosphere = Atmosphere(values["ozone_ppb"], values["visibility_km"], values["arena"], values["altitude_m"])
+    return min(RANGE_LIMITS_M[1], table_for(atmosphere).max_range_m / (1.0 + REACH_MARGIN))
 
 
 def _given(row: dict[str, str], column: str) -> str:
