@@ -1,0 +1,87 @@
+"""The estimators a campaign can run, by short key: what data each takes and how to call it.
+
+An entry declares the stream it reads ("rings": the (20, 3) ring sums; "window": the (200,)
+rho-window frames; "both": the two streams of the same frames), so the runner knows how many
+repetitions it gets (reps_rings, reps_window, or the larger for "both") and which Cramer-Rao
+bound it is held against (crlb.STREAMS: rings, window, joint). `estimate(draws, n)` returns the
+TtiEstimate of each of the first n repetitions of a case's draws; it may batch across them, and
+must not depend on anything but the data (never the truth, the worker or the wall clock).
+
+A new estimator (the joint ring-and-window estimator, a tracker fed a window at a time) joins by
+adding one Estimator to ESTIMATORS; the report picks up every key found in a results file.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from tti_core.canonical_set import load_canonical_set
+from tti_core.curve_fit_profile import METHOD as CF_PROFILE
+from tti_core.curve_fit_profile import fit_profile
+from tti_core.curve_fit_thesis import METHOD as CF_THESIS
+from tti_core.curve_fit_thesis import fit_thesis
+from tti_core.estimate import TtiEstimate
+from tti_core.param_match_poisson import METHOD as PM_POISSON
+from tti_core.param_match_poisson import estimate_poisson
+from tti_core.param_match_thesis import METHOD as PM_THESIS
+from tti_core.param_match_thesis import METHOD_EXHAUSTIVE as PM_EXHAUSTIVE
+from tti_core.param_match_thesis import estimate_coarse_to_fine, estimate_exhaustive
+from tti_core.validation import check_choice
+
+from .sampling import Draws
+from .signals import FRAME_PERIOD_S
+
+STREAM_CRLB = {"rings": "rings", "window": "window", "both": "joint"}
+
+
+@dataclass(frozen=True)
+class Estimator:
+    """key: short name; method: TtiEstimate.method it reports; stream: rings | window | both;
+    label: the name in figures; thesis: True for the thesis's own methods (the report pairs each
+    improved estimator with the thesis one of its stream)."""
+
+    key: str
+    method: str
+    stream: str
+    label: str
+    thesis: bool
+    estimate: Callable[[Draws, int], list[TtiEstimate]]
+
+    @property
+    def crlb_stream(self) -> str:
+        return STREAM_CRLB[self.stream]
+
+    def reps(self, reps_rings: int, reps_window: int) -> int:
+        """How many of a case's repetitions this estimator runs on."""
+        return {"rings": reps_rings, "window": reps_window, "both": max(reps_rings, reps_window)}[self.stream]
+
+
+def _per_ring_window(match) -> Callable[[Draws, int], list[TtiEstimate]]:
+    def estimate(draws: Draws, n: int) -> list[TtiEstimate]:
+        cset = load_canonical_set()
+        return [match(z, cset) for z in draws.rings[:n]]
+    return estimate
+
+
+def _per_window(fit, **options) -> Callable[[Draws, int], list[TtiEstimate]]:
+    def estimate(draws: Draws, n: int) -> list[TtiEstimate]:
+        return [fit(counts, draws.t_s, frame_period_s=FRAME_PERIOD_S, **options) for counts in draws.window[:n]]
+    return estimate
+
+
+ESTIMATORS = {e.key: e for e in (
+    Estimator("pm-thesis", PM_THESIS, "rings", "PM thesis (coarse-to-fine)", True,
+              _per_ring_window(estimate_coarse_to_fine)),
+    Estimator("pm-poisson", PM_POISSON, "rings", "PM Poisson posterior", False, _per_ring_window(estimate_poisson)),
+    Estimator("cf-thesis", CF_THESIS, "window", "CF thesis (Newton-Raphson)", True, _per_window(fit_thesis)),
+    Estimator("cf-profile", CF_PROFILE, "window", "CF profile likelihood", False, _per_window(fit_profile)),
+    Estimator("pm-exhaustive", PM_EXHAUSTIVE, "rings", "PM thesis (exhaustive)", True,
+              _per_ring_window(estimate_exhaustive)),
+)}
+#: What `tti-eval run` runs unless told otherwise: the thesis's two methods and the improved two.
+DEFAULT_KEYS = ("pm-thesis", "pm-poisson", "cf-thesis", "cf-profile")
+
+
+def estimators(keys) -> list[Estimator]:
+    """The registry entries of keys, in the order given; an unknown key is a ValueError."""
+    return [ESTIMATORS[check_choice("estimator", k, ESTIMATORS)] for k in keys]

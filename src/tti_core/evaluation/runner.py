@@ -1,0 +1,217 @@
+"""Run a campaign: cases in chunks, on a local process pool or on a Dask cluster.
+
+A chunk holds cases that share an atmosphere and AOA (at most CHUNK_CASES), so its noiseless
+means and Cramer-Rao bounds are one vectorized call each and its signal model is built once per
+worker. Each case's draws depend only on its seed (sampling.py), and rows are put back in case
+order, so the numbers are identical whatever the number of workers (a test checks it). That
+needs one BLAS thread in every process that computes (a multi-threaded BLAS sums in another
+order and changes last bits), so chunks always run in worker processes started with one BLAS
+thread, never in the calling process; Dask workers started by a nanny get one BLAS thread by
+default (distributed.nanny.pre-spawn-environ). Across machines with other CPUs, BLAS kernels may
+still differ in the last bits. Estimator time is measured per chunk and reported apart from the results, which
+hold no timing and so are byte-identical on a rerun. With a checkpoint directory every finished
+chunk is saved there, and a rerun of the same campaign (same cases, estimators and path) loads
+the saved chunks instead of computing them again: a long campaign survives an interruption.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .cases import Case
+from .crlb import tti_bounds
+from .estimators import estimators
+from .metrics import case_metrics
+from .sampling import draw_fast, draw_full
+from .signals import StreamMeans, signal_model, stream_means
+
+CHUNK_CASES = 45
+PATHS = ("fast", "full")
+#: One BLAS thread per worker process: the workers are the parallelism.
+_SINGLE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+
+
+@dataclass
+class ChunkResult:
+    """Rows (one per case and estimator, case order) and bound rows (one per case) of a chunk,
+    with the estimators' summed compute time and call counts."""
+
+    rows: list[dict]
+    bounds: list[dict]
+    seconds: dict[str, float] = field(default_factory=dict)
+    calls: dict[str, int] = field(default_factory=dict)
+
+
+def chunks(cases: Sequence[Case], size: int = CHUNK_CASES) -> list[list[tuple[int, Case]]]:
+    """(index, case) lists of at most size cases sharing an atmosphere and AOA, in case order."""
+    groups: dict[tuple, list[tuple[int, Case]]] = {}
+    for index, case in enumerate(cases):
+        groups.setdefault(case.atmosphere_key, []).append((index, case))
+    return [members[i:i + size] for members in groups.values() for i in range(0, len(members), size)]
+
+
+def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str = "fast") -> ChunkResult:
+    """Draw, estimate and score every case of one chunk (all sharing an atmosphere and AOA)."""
+    chosen = estimators(keys)
+    first = chunk[0][1]
+    atmosphere = first.make_atmosphere()
+    model = signal_model(atmosphere, first.azimuth_deg, first.elevation_deg)
+    j, v, r = ([getattr(c, name) for _, c in chunk] for name in ("intensity_mw_sr", "velocity_mps", "range_m"))
+    means = stream_means(model, j, v, r)
+    bounds = tti_bounds(atmosphere, first.azimuth_deg, first.elevation_deg, j, v, r)
+    result = ChunkResult(rows=[], bounds=[])
+    for k, (index, case) in enumerate(chunk):
+        reps = max(e.reps(case.reps_rings, case.reps_window) for e in chosen)
+        if path == "fast":
+            draws = draw_fast(StreamMeans(rings=means.rings[k], window=means.window[k]), reps, case.seed)
+        else:
+            draws = draw_full(case, reps)
+        case_fields = {"index": index, **asdict(case), "tti_s": case.tti_s}
+        result.bounds.append({**case_fields, **{f"crlb_{s}_s": float(b[k]) for s, b in bounds.known.items()},
+                              **{f"crlb_{s}_atm_s": float(b[k]) for s, b in bounds.nuisance.items()}})
+        for est in chosen:
+            n = est.reps(case.reps_rings, case.reps_window)
+            start = time.perf_counter()
+            try:
+                estimates = est.estimate(draws, n)
+            except Exception as err:
+                err.add_note(f"tti-eval: estimator {est.key} on case {case.case} (seed {case.seed}, path {path})")
+                raise
+            result.seconds[est.key] = result.seconds.get(est.key, 0.0) + time.perf_counter() - start
+            result.calls[est.key] = result.calls.get(est.key, 0) + n
+            row = {**case_fields, "estimator": est.key, "method": est.method, "stream": est.stream,
+                   "path": path, **case_metrics(estimates, case.tti_s),
+                   "crlb_s": float(bounds.known[est.crlb_stream][k]),
+                   "crlb_atm_s": float(bounds.nuisance[est.crlb_stream][k])}
+            row["rms_over_crlb"] = row["rms_s"] / row["crlb_s"]
+            result.rows.append(row)
+    return result
+
+
+@dataclass
+class Campaign:
+    """All rows in case order, the bounds per case, and timing: per-estimator compute seconds and
+    calls summed over workers (resumed chunks included), and this run's wall time (resumed chunks
+    not included)."""
+
+    rows: list[dict]
+    bounds: list[dict]
+    seconds: dict[str, float]
+    calls: dict[str, int]
+    wall_s: float
+    workers: int
+    resumed_chunks: int
+    chunks: int
+
+
+@contextmanager
+def _single_threaded_children():
+    """Environment that spawned workers inherit: one BLAS thread each."""
+    saved = {k: os.environ.get(k) for k in _SINGLE_THREAD}
+    os.environ.update(_SINGLE_THREAD)
+    try:
+        yield
+    finally:
+        for k, value in saved.items():
+            if value is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = value
+
+
+def run(cases: Sequence[Case], keys: Sequence[str], path: str = "fast", workers: int | None = None,
+        scheduler: str | None = None, progress: bool = True, chunk_size: int = CHUNK_CASES,
+        checkpoint: Path | None = None) -> Campaign:
+    """Evaluate every case with every estimator of keys.
+
+    workers: local worker processes (default: all cores); scheduler: the address of a
+    dask.distributed scheduler (e.g. tcp://10.0.0.5:8786), used instead of local processes;
+    checkpoint: a directory where finished chunks are kept and reloaded (see the module docstring).
+    """
+    estimators(keys)  # refuse unknown keys before any work
+    if path not in PATHS:
+        raise ValueError(f"path = {path!r} is not accepted: choose one of {', '.join(PATHS)}")
+    parts = chunks(cases, chunk_size)
+    store = _Checkpoint(checkpoint, keys, path) if checkpoint else None
+    results: list[ChunkResult | None] = [store.load(part) if store else None for part in parts]
+    todo = [i for i, r in enumerate(results) if r is None]
+    bar = tqdm(total=len(cases), initial=sum(len(p) for p, r in zip(parts, results) if r is not None), unit="case",
+               desc="tti-eval", disable=not progress)
+
+    def done(i: int, result: ChunkResult):
+        results[i] = result
+        if store:
+            store.save(parts[i], result)
+        bar.update(len(parts[i]))
+
+    start = time.perf_counter()
+    if scheduler:
+        workers = _run_dask([parts[i] for i in todo], keys, path, scheduler, lambda k, r: done(todo[k], r))
+    else:
+        workers = workers or os.cpu_count() or 1
+        if todo:
+            with _single_threaded_children(), ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+                futures = {pool.submit(evaluate_chunk, parts[i], tuple(keys), path): i for i in todo}
+                for future in as_completed(futures):
+                    done(futures[future], future.result())
+    bar.close()
+    return _collect(results, time.perf_counter() - start, workers, len(parts) - len(todo))
+
+
+class _Checkpoint:
+    """Finished chunks as pickles named by a digest of (chunk cases, estimators, path)."""
+
+    def __init__(self, directory: Path, keys: Sequence[str], path: str):
+        self.directory = Path(directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self.tag = repr((tuple(keys), path))
+
+    def _file(self, part) -> Path:
+        digest = hashlib.sha256((self.tag + repr(part)).encode()).hexdigest()[:24]
+        return self.directory / f"chunk-{digest}.pkl"
+
+    def load(self, part) -> ChunkResult | None:
+        file = self._file(part)
+        return pickle.loads(file.read_bytes()) if file.is_file() else None
+
+    def save(self, part, result: ChunkResult):
+        file = self._file(part)
+        partial = file.with_suffix(".partial")
+        partial.write_bytes(pickle.dumps(result))
+        os.replace(partial, file)
+
+
+def _run_dask(parts, keys, path: str, scheduler: str, done) -> int:
+    """Evaluate parts on a dask.distributed cluster; done(k, result) as each finishes."""
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    with Client(scheduler) as client:
+        futures = client.map(evaluate_chunk, parts, keys=tuple(keys), path=path, pure=False)
+        where = {f.key: k for k, f in enumerate(futures)}
+        for future in dask_completed(futures):
+            done(where[future.key], future.result())
+        return len(client.scheduler_info().get("workers", {})) or 1
+
+
+def _collect(results: list[ChunkResult], wall_s: float, workers: int, resumed: int) -> Campaign:
+    rows = sorted((row for r in results for row in r.rows), key=lambda row: row["index"])
+    bounds = sorted((row for r in results for row in r.bounds), key=lambda row: row["index"])
+    seconds: dict[str, float] = {}
+    calls: dict[str, int] = {}
+    for r in results:
+        for key, value in r.seconds.items():
+            seconds[key] = seconds.get(key, 0.0) + value
+            calls[key] = calls.get(key, 0) + r.calls[key]
+    return Campaign(rows=rows, bounds=bounds, seconds=seconds, calls=calls, wall_s=wall_s, workers=workers,
+                    resumed_chunks=resumed, chunks=len(results))

@@ -1,0 +1,69 @@
+"""The campaign runner: identical numbers whatever the workers (in process, a process pool, a Dask
+LocalCluster), identical files on a rerun, and a checkpointed run that resumes."""
+import math
+
+import pytest
+
+from tti_core.evaluation.cases import thesis_small_set, with_reps
+from tti_core.evaluation.cli import main
+from tti_core.evaluation.estimators import DEFAULT_KEYS
+from tti_core.evaluation.runner import chunks, run
+
+#: 6 cases in two atmospheres (two chunks of 3 at chunk_size 3, so pools have work to split).
+CASES = with_reps([c for c in thesis_small_set() if c.atmosphere in (4, 6) and c.velocity_mps == 750.0
+                   and c.intensity_mw_sr == 50.0 and c.range_m in (1000.0, 2500.0, 4000.0)], 3)
+
+
+def same(a, b) -> bool:
+    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
+
+
+def assert_same_rows(left, right):
+    assert len(left) == len(right)
+    for x, y in zip(left, right):
+        assert x.keys() == y.keys()
+        bad = [k for k in x if not same(x[k], y[k])]
+        assert not bad, (x["case"], x.get("estimator"), {k: (x[k], y[k]) for k in bad})
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return run(CASES, DEFAULT_KEYS, workers=1, progress=False, chunk_size=3)
+
+
+def test_rows_come_in_case_order_with_every_estimator(serial):
+    assert len(CASES) == 6 and len(chunks(CASES, 3)) == 2
+    assert [(r["case"], r["estimator"]) for r in serial.rows] == [(c.case, k) for c in CASES for k in DEFAULT_KEYS]
+    assert [b["case"] for b in serial.bounds] == [c.case for c in CASES]
+    assert all(r["reps"] == 3 for r in serial.rows)
+    assert serial.calls == {k: 18 for k in DEFAULT_KEYS}
+
+
+def test_a_process_pool_gives_the_same_numbers(serial):
+    pooled = run(CASES, DEFAULT_KEYS, workers=2, progress=False, chunk_size=3)
+    assert pooled.workers == 2
+    assert_same_rows(serial.rows, pooled.rows)
+    assert_same_rows(serial.bounds, pooled.bounds)
+
+
+def test_a_dask_local_cluster_gives_the_same_numbers(serial):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        on_dask = run(CASES, DEFAULT_KEYS, scheduler=cluster.scheduler_address, progress=False, chunk_size=3)
+    assert on_dask.workers == 2
+    assert_same_rows(serial.rows, on_dask.rows)
+
+
+def test_a_rerun_writes_identical_files_and_a_checkpoint_resumes(tmp_path):
+    args = ["run", "--set", "thesis-small", "--where", "atmosphere=5", "--where", "velocity_mps=1000",
+            "--where", "intensity_mw_sr=500", "--reps", "2", "--workers", "1", "--no-progress",
+            "--estimators", "cf-profile"]
+    first, second = tmp_path / "first", tmp_path / "second"
+    assert main(args + ["--out", str(first), "--checkpoint"]) == 0
+    assert main(args + ["--out", str(second)]) == 0
+    for name in ("results.csv", "results.json", "bounds.csv"):
+        assert (first / name).read_bytes() == (second / name).read_bytes(), name
+    assert main(args + ["--out", str(first), "--checkpoint"]) == 0  # every chunk reloaded
+    assert '"resumed_chunks": 1' in (first / "timing.json").read_text()
+    assert (first / "results.csv").read_bytes() == (second / "results.csv").read_bytes()
