@@ -1,0 +1,149 @@
+"""The joint ring-and-window estimator ("joint/poisson"): one likelihood over both streams.
+
+Overlap. Both streams come from the same pixels and frames: ring 1 [0, 2.5) deg lies inside
+the rho window [0, 10), which lies inside rings 1 + 2. With the disjoint annuli
+A = [0, 2.5), B = [2.5, 10), C = [10, 14), D = [14, 45) deg (joint_model.py) the data of a bin are
+  A = ring 1,  B = window_bin - ring 1,  C = ring 2 + ring 1 - window_bin,  D = ring 3,
+exact integer identities when the node centres every sum on the same AOA per frame, and
+A, B, C, D are independent Poisson (A given A + B is binomial: the sampler's law). Negative B or
+C means the streams do not describe the same pixels: STREAM_FAULT, rings alone.
+
+Within-bin timing. The window's 100 Hz frames also say how its counts fall inside each 10 Hz
+bin. That multinomial term is dropped: its Fisher information on TTI is about
+(bin / window)^2 = 1/400 of the between-bin information for a smooth growth; the bound
+computed with and without it (bench/bench_joint_tracker.py) differs by less than 1 %.
+
+Likelihood. The means are J h_i(atm, T, v) with h from the time-warped annulus tables. With the
+scale prior 1/J the intensity integrates out exactly, leaving the multinomial log-likelihood
+sum_i n_i ln p_i, p = h / sum h, over the 80 cells (20 bins x 4 annuli); the same expression is
+the profile likelihood in J.
+
+Atmosphere: marginalized over the 27 thesis atmospheres (uniform prior), not interpolated
+between them: the data pin the template shape, not ozone, visibility and arena apart, and the
+mixture over a grid that spans the physical range carries that uncertainty into the interval;
+the off-grid campaign measures what a continuous atmosphere between the presets costs.
+
+Prior and posterior. Uniform in (range at the window's end, velocity) over the canonical box
+[100, 4500] m x [200, 1100] m/s (as param_match/poisson), i.e. density T v^2 in (ln T, ln v), the
+coordinates of the quadrature: in them the posterior's ridge (TTI well known, velocity less so)
+is axis-aligned. A coarse lattice is scored by one GEMV against precomputed log p; then, while
+the lattice does not resolve the posterior (a step above sd / RESOLVE), it is refined by powers
+of two inside the boxes of the atmospheres that carry mass, with templates computed exactly.
+Each lattice point stands for its cell, uniform in ln T: the TTI posterior mean, standard error,
+90 % equal-tailed interval and confidence P(|TTI - tti_s| <= 0.2 tti_s) (POSTERIOR_20PCT)
+follow from that piecewise density exactly.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+from scipy.special import xlogy
+
+from .estimate import ConfidenceKind, Status, TtiEstimate, invalid
+from .joint_model import P_FLOOR, JointModel, default_model
+from .joint_posterior import Cells, posterior_cells, tti_summary
+from .param_match_window import window_counts
+
+METHOD = "joint/poisson"
+INTERVAL_LEVEL = 0.90
+CONFIDENCE_FRACTION = 0.2  # thesis 5.2.3: error under 20 % of TTI
+
+
+def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, scored: int) -> TtiEstimate:
+    """The TtiEstimate of a scored posterior.
+
+    tti_s, standard_error_s, interval, confidence: of the TTI posterior (atmosphere marginalized).
+    range_m, velocity_mps: at the posterior's best cell (means would average the modes of
+    atmospheres that share a TTI but not a range). intensity_mw_sr: N / sum h there (ML).
+    atmosphere_index: the most probable atmosphere. fit_cost: the multinomial deviance
+    2 sum n ln(n / N p) at the best-likelihood cell (about chi-square with cells - 4 dof when the
+    model fits). AT_BOUND: the best cell lies within a cell of the prior box's edge.
+    """
+    mean, sd, lower, upper, confidence = tti_summary(cells, INTERVAL_LEVEL, CONFIDENCE_FRACTION)
+    top, best = int(np.argmax(cells.log_post)), int(np.argmax(cells.log_like))
+    pick = np.array([top, best])
+    h_top, h_best = model.templates(mode, cells.atm[pick], cells.x[pick], cells.y[pick])
+    n = counts.sum()
+    deviance = 2.0 * float(np.sum(xlogy(counts, counts / n) - counts * np.log(np.maximum(h_best / h_best.sum(),
+                                                                                        P_FLOOR))))
+    atm_mass = np.bincount(cells.atm, weights=cells.weights, minlength=model.tables.n_atmospheres)
+    x, y, hx, hy = cells.x[top], cells.y[top], cells.hx[top], cells.hy[top]
+    at_edge = (min(abs(x + y - b) for b in model.log_range_bounds) <= hx + hy
+               or min(abs(y - b) for b in model.log_velocity_bounds) <= hy)
+    return TtiEstimate(
+        method=METHOD, status=Status.AT_BOUND if at_edge else Status.OK,
+        message="posterior truncated by the edge of the prior box" if at_edge else "",
+        tti_s=mean, range_m=math.exp(x + y), velocity_mps=math.exp(y), intensity_mw_sr=float(n / h_top.sum()),
+        atmosphere_index=int(model.tables.labels[int(np.argmax(atm_mass))]), iterations=int(scored),
+        standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper, interval_level=INTERVAL_LEVEL,
+        confidence=confidence, confidence_kind=ConfidenceKind.POSTERIOR_20PCT, fit_cost=deviance)
+
+
+def _window_frames(window, n_frames: int) -> np.ndarray | str:
+    """The window stream as float frames, or why it cannot be used."""
+    try:
+        frames = np.asarray(window, dtype=float)
+    except (TypeError, ValueError):
+        return f"window counts are not numbers (got {type(window).__name__})"
+    if frames.shape != (n_frames,):
+        return f"window counts have shape {frames.shape}: expected ({n_frames},)"
+    if not np.isfinite(frames).all():
+        return "window counts contain NaN or infinite values"
+    if (frames < 0).any():
+        return "window counts contain negative counts"
+    return frames
+
+
+def stream_cells(rings, window, n_bins: int = 20, frames_per_bin: int = 10) -> tuple[str, np.ndarray, str]:
+    """(mode, cell counts, fault message) of the usable streams; mode '' when neither is usable.
+
+    Either stream may be None (missing). Both usable and consistent: mode 'joint', message ''.
+    """
+    ring_problem, window_problem = "missing", "missing"
+    if rings is not None:
+        z = window_counts(METHOD, rings, 3 * n_bins)
+        ring_problem = z.message if isinstance(z, TtiEstimate) else ""
+    if window is not None:
+        frames = _window_frames(window, n_bins * frames_per_bin)
+        window_problem = frames if isinstance(frames, str) else ""
+    if not ring_problem and not window_problem:
+        z = z.reshape(n_bins, 3)
+        w_bin = frames.reshape(n_bins, frames_per_bin).sum(axis=1)
+        b = w_bin - z[:, 0]
+        c = z[:, 1] - b
+        if (b >= 0).all() and (c >= 0).all():
+            return "joint", np.stack([z[:, 0], b, c, z[:, 2]], axis=1).ravel(), ""
+        window_problem = ("window and ring sums are inconsistent (window below ring 1, or above rings 1 + 2): "
+                          "not the same pixels or frames")
+    if not ring_problem:
+        return "rings", z.reshape(-1), f"window stream unusable ({window_problem}): rings alone"
+    if not window_problem:
+        return "window", frames.reshape(n_bins, frames_per_bin).sum(axis=1), \
+            f"ring stream unusable ({ring_problem}): window alone"
+    return "", np.zeros(0), f"ring stream: {ring_problem}; window stream: {window_problem}"
+
+
+def estimate_joint(rings, window, model: JointModel | None = None) -> TtiEstimate:
+    """TTI (s from the end of the window) from the ring sums (n_bins, 3) and the window frames
+    (n_bins * 10,) of the same frames; either may be None.
+
+    Both usable: status OK or AT_BOUND. One unusable (None, bad, or the two inconsistent):
+    STREAM_FAULT, with the estimate of the other stream alone in the value fields and the
+    reason in the message. Neither: BAD_INPUT (or NO_SIGNAL when the data are all zero).
+    """
+    start = time.perf_counter()
+    model = model or default_model()
+    mode, counts, fault = stream_cells(rings, window, model.n_bins)
+    if not mode:
+        return invalid(METHOD, Status.BAD_INPUT, fault)
+    if counts.sum() <= 0:
+        return invalid(METHOD, Status.NO_SIGNAL, "no counts in the usable streams: nothing to estimate"
+                       + (f" ({fault})" if fault else ""))
+    cells, scored = posterior_cells(model, mode, counts)
+    estimate = summarize(model, mode, counts, cells, scored)
+    if fault:
+        estimate = replace(estimate, status=Status.STREAM_FAULT, message=fault)
+    return estimate.with_compute_time(time.perf_counter() - start)

@@ -1,0 +1,215 @@
+"""Quadrature of the joint posterior over (atmosphere, ln T, ln v): coarse GEMV, then local lattices.
+
+1. Coarse: the model's lattice is scored by one float32 GEMV against precomputed log p. Its
+   scores are good to a slack: float32 rounding (1e-6 of sum |n_i log p_i|) plus resolution (a
+   peak between nodes can be up to a quarter of the drop to the worse neighbour above the best
+   node, per axis). Points within MASS_CUT + slack of the best carry all the mass.
+2. If the coarse lattice resolves the posterior (slack <= SLACK_RESOLVED nats and a step within
+   sd / RESOLVE on both axes: broad, low-SNR posteriors), its cells are the quadrature.
+3. Otherwise, per atmosphere with mass: Newton steps on the log posterior from its best node,
+   with the gradient and Hessian from a 9-point stencil scaled to the posterior's width; the
+   Laplace evidence ln Z_k = f_k + ln det(2 pi Sigma_k) / 2 drops atmospheres more than MASS_CUT
+   below the best; each kept one gets a lattice centred on its peak, steps sd / RESOLVE, half-width
+   sqrt(2 MASS_CUT) sd (widened while its edge still carries mass: skewed posteriors), scored
+   exactly. The Laplace step only places and sizes the lattices; the quadrature is exact.
+
+Every point stands for its cell (widths hx, hy): weights exp(log posterior) hx hy, and the ln T
+marginal is the mixture of the cells' uniforms, whose CDF is exact and piecewise linear.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .joint_model import P_FLOOR, JointModel
+
+MASS_CUT = 12.0  # points below max log posterior - 12 carry < 1e-5 of the mode's mass
+#: Lattice steps at most sd / RESOLVE: ln T at its sd (its marginal is read as a piecewise
+#: density, whose variance, less Sheppard's h^2 / 12, is exact to O(h^4)), ln v coarser
+#: (integrated out by the midpoint rule, whose error for a smooth integrand falls faster than
+#: any power of step / sd).
+RESOLVE = (1.0, 0.75)
+SLACK_RESOLVED = 2.0  # nats of score slack a lattice may have and still be the quadrature
+NEWTON_STEPS = 6
+CONVERGED_SD = 0.05  # a Newton step below this many sds on both axes ends the search
+HALF_WIDTH_SD = math.sqrt(2.0 * MASS_CUT)  # a Gaussian is MASS_CUT below its peak there
+MAX_WIDENINGS = 3
+#: Newton drops an atmosphere whose Laplace evidence, at a peak within reach, falls more than
+#: MASS_CUT + this below the best (a margin: the peaks are not converged yet).
+NEWTON_MARGIN = 5.0
+#: Stencil offsets (in units of the stencil steps): centre first.
+_STENCIL = np.array([(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)], float)
+
+
+@dataclass(frozen=True)
+class Cells:
+    """Quadrature points with their cell widths and exact log-likelihoods."""
+
+    atm: np.ndarray
+    x: np.ndarray  # ln T
+    y: np.ndarray  # ln v
+    hx: np.ndarray
+    hy: np.ndarray
+    log_like: np.ndarray
+
+    @cached_property
+    def log_post(self) -> np.ndarray:
+        """Log-likelihood plus the log prior density T v^2 (uniform in range and velocity)."""
+        return self.log_like + self.x + 2.0 * self.y
+
+    @cached_property
+    def weights(self) -> np.ndarray:
+        w = np.exp(self.log_post - self.log_post.max()) * self.hx * self.hy
+        return w / w.sum()
+
+
+def log_likelihood(counts: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """sum n ln p per row, p = h / sum h floored: the multinomial log-likelihood (1/J prior or profile)."""
+    p = np.maximum(h / h.sum(axis=1, keepdims=True), P_FLOOR)
+    return np.log(p) @ counts
+
+
+def _score(model: JointModel, mode: str, counts, atm, x, y) -> np.ndarray:
+    """Exact log posterior at the points."""
+    return log_likelihood(counts, model.templates(mode, atm, x, y)) + x + 2.0 * y
+
+
+def _resolution_slack(atm, x, y, score, steps) -> float:
+    """A quarter of the drop from the best node to its worse neighbour, summed over the two axes."""
+    best = int(np.argmax(score))
+    same = atm == atm[best]
+    slack = 0.0
+    for dx, dy in ((steps[0], 0.0), (0.0, steps[1])):
+        near = same & (np.abs(np.abs(x - x[best]) - dx) < 1e-9) & (np.abs(np.abs(y - y[best]) - dy) < 1e-9)
+        slack += 0.25 * float(np.max(score[best] - score[near], initial=0.0))
+    return slack
+
+
+def _spread(cells: Cells) -> tuple[float, float]:
+    """Posterior standard deviations of ln T and ln v."""
+    w = cells.weights
+    return tuple(math.sqrt(max(float(w @ (c - w @ c) ** 2), 0.0)) for c in (cells.x, cells.y))
+
+
+def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
+    """Per atmosphere: the log-posterior peak near (x, y), its covariance (inverse of -Hessian) and
+    the Laplace evidence; atmospheres whose evidence falls below the best by more than
+    MASS_CUT + NEWTON_MARGIN are dropped as the steps go (returned arrays: the survivors).
+
+    Steps are limited to half a coarse step each; where the Hessian is not negative definite the
+    step goes one stencil width uphill on each axis and the covariance is the coarse cell's.
+    """
+    step_x, step_y = model.steps
+    a, b = np.full(atm.size, step_x / 4), np.full(atm.size, step_y / 4)
+    for _ in range(NEWTON_STEPS):
+        px = x[:, None] + a[:, None] * _STENCIL[:, 0]
+        py = y[:, None] + b[:, None] * _STENCIL[:, 1]
+        f = _score(model, mode, counts, np.repeat(atm, 9), px.ravel(), py.ravel()).reshape(-1, 9)
+        gx, gy = (f[:, 1] - f[:, 2]) / (2 * a), (f[:, 3] - f[:, 4]) / (2 * b)
+        hxx, hyy = (f[:, 1] - 2 * f[:, 0] + f[:, 2]) / a**2, (f[:, 3] - 2 * f[:, 0] + f[:, 4]) / b**2
+        hxy = (f[:, 5] - f[:, 6] - f[:, 7] + f[:, 8]) / (4 * a * b)
+        det = hxx * hyy - hxy**2
+        concave = (hxx < 0) & (det > 0)
+        safe = np.where(concave, det, 1.0)
+        cov = np.empty((atm.size, 2, 2))
+        cov[:, 0, 0] = np.where(concave, -hyy / safe, step_x**2)
+        cov[:, 1, 1] = np.where(concave, -hxx / safe, step_y**2)
+        cov[:, 0, 1] = cov[:, 1, 0] = np.where(concave, hxy / safe, 0.0)
+        dx = np.where(concave, -(hyy * gx - hxy * gy) / safe, np.sign(gx) * a)
+        dy = np.where(concave, -(hxx * gy - hxy * gx) / safe, np.sign(gy) * b)
+        reached = concave & (np.abs(dx) <= step_x / 2) & (np.abs(dy) <= step_y / 2)
+        dx, dy = np.clip(dx, -step_x / 2, step_x / 2), np.clip(dy, -step_y / 2, step_y / 2)
+        # evidence where the (clipped) step lands by the local quadratic model, so that a start
+        # far from its peak is not dropped for being far; the first-order gain where not concave
+        rise = gx * dx + gy * dy + np.where(concave, 0.5 * (hxx * dx * dx + 2 * hxy * dx * dy + hyy * dy * dy), 0.0)
+        evidence = f[:, 0] + np.maximum(rise, 0.0) + 0.5 * np.log(np.linalg.det(2 * np.pi * cov))
+        sd_x, sd_y = np.sqrt(cov[:, 0, 0]), np.sqrt(cov[:, 1, 1])
+        result = (atm, (x, y), cov, evidence)
+        if np.all(concave & (np.abs(dx) < CONVERGED_SD * sd_x) & (np.abs(dy) < CONVERGED_SD * sd_y)):
+            break
+        # drop only atmospheres whose model peak is within this step's reach (their evidence is
+        # then the peak's); a far peak keeps its atmosphere alive
+        alive = ~reached | (evidence >= evidence.max() - MASS_CUT - NEWTON_MARGIN)
+        x, y = model.clip_to_box(x[alive] + dx[alive], y[alive] + dy[alive])
+        atm = atm[alive]
+        a = np.clip(0.5 * sd_x[alive], 1e-7, step_x / 2)
+        b = np.clip(0.5 * sd_y[alive], 1e-7, step_y / 2)
+    return result
+
+
+def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov) -> Cells:
+    """Lattices on each atmosphere's peak: steps sd / RESOLVE, the points within Mahalanobis radius
+    HALF_WIDTH_SD + 1 (inside the prior box), scored exactly; a lattice whose outer shell (radius
+    above HALF_WIDTH_SD) still carries mass is widened twofold and rescored."""
+    sd = np.sqrt(np.stack([cov[:, 0, 0], cov[:, 1, 1]], axis=1))
+    h = sd / np.array(RESOLVE)
+    precision = np.linalg.inv(cov)
+    radius = np.full(atm.size, HALF_WIDTH_SD)
+    for _ in range(MAX_WIDENINGS + 1):
+        parts = []
+        for k in range(atm.size):
+            n = np.ceil((radius[k] + 1) * np.array(RESOLVE)).astype(int)
+            i, j = np.meshgrid(np.arange(-n[0], n[0] + 1), np.arange(-n[1], n[1] + 1), indexing="ij")
+            dx, dy = h[k, 0] * i.ravel(), h[k, 1] * j.ravel()
+            d2 = precision[k, 0, 0] * dx * dx + 2 * precision[k, 0, 1] * dx * dy + precision[k, 1, 1] * dy * dy
+            px, py = centre[0][k] + dx, centre[1][k] + dy
+            keep = (d2 <= (radius[k] + 1) ** 2) & model.in_box(px, py)
+            parts.append((np.full(keep.sum(), k), d2[keep] > radius[k] ** 2, px[keep], py[keep]))
+        owner, shell, px, py = (np.concatenate(p) for p in zip(*parts))
+        score = _score(model, mode, counts, atm[owner], px, py)
+        grow = np.unique(owner[shell & (score > score.max() - MASS_CUT)])
+        if grow.size == 0:
+            break
+        radius[grow] *= 2
+    return Cells(atm[owner], px, py, h[owner, 0], h[owner, 1], score - px - 2.0 * py)
+
+
+def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[Cells, int]:
+    """The quadrature cells of the posterior, and how many points were scored (see the module docstring)."""
+    atm, x, y, log_p, abs_log_p = model.coarse(mode)
+    log_post = (log_p @ counts.astype(np.float32)).astype(float) + x + 2.0 * y
+    slack = 1e-6 * float(counts @ abs_log_p) + _resolution_slack(atm, x, y, log_post, model.steps)
+    kept = np.flatnonzero(log_post >= log_post.max() - MASS_CUT - slack)
+    steps = np.broadcast_to(np.array(model.steps), (kept.size, 2))
+    coarse = Cells(atm[kept], x[kept], y[kept], steps[:, 0], steps[:, 1], log_post[kept] - x[kept] - 2.0 * y[kept])
+    sd_x, sd_y = _spread(coarse)
+    if slack <= SLACK_RESOLVED and model.steps[0] <= sd_x / RESOLVE[0] and model.steps[1] <= sd_y / RESOLVE[1]:
+        return coarse, atm.size
+    starts = []
+    for k in np.unique(coarse.atm):  # each atmosphere's best coarse node
+        mine = np.flatnonzero(coarse.atm == k)
+        starts.append(mine[np.argmax(coarse.log_post[mine])])
+    starts = np.array(starts)
+    peak_atm, centre, cov, evidence = _newton_peaks(model, mode, counts, coarse.atm[starts], coarse.x[starts],
+                                                    coarse.y[starts])
+    keep = evidence >= evidence.max() - MASS_CUT
+    cells = _local_lattices(model, mode, counts, peak_atm[keep], (centre[0][keep], centre[1][keep]), cov[keep])
+    return cells, atm.size + 9 * NEWTON_STEPS * starts.size + cells.atm.size  # Newton points: at most
+
+
+def tti_summary(cells: Cells, interval_level: float, band: float) -> tuple[float, float, float, float, float]:
+    """Posterior mean and sd of TTI (s), the equal-tailed interval ends and P(|TTI - mean| <= band mean).
+
+    The ln T marginal is the mixture of uniforms on [x - hx/2, x + hx/2] with the cells' weights:
+    E[T] = sum w e^x sinh(hx/2) / (hx/2), E[T^2] = sum w e^{2x} sinh(hx) / hx; its CDF is linear
+    between the sorted cell ends, so quantiles invert it exactly.
+    """
+    w, x, hx = cells.weights, cells.x, cells.hx
+    half = hx / 2
+    mean = float(w @ (np.exp(x) * np.sinh(half) / half))
+    # Sheppard: a smooth density read as cells of width h has its variance inflated by h^2 / 12
+    # (in ln T, i.e. by (T h)^2 / 12 in T to first order)
+    second = float(w @ (np.exp(2 * x) * (np.sinh(hx) / hx - hx**2 / 12)))
+    knots = np.concatenate([x - half, x + half])
+    slope = np.concatenate([w / hx, -w / hx])
+    order = np.argsort(knots, kind="stable")
+    knots, density = knots[order], np.cumsum(slope[order])
+    cdf = np.concatenate([[0.0], np.cumsum(density[:-1] * np.diff(knots))])
+    cdf /= cdf[-1]
+    tail = (1 - interval_level) / 2
+    lower, upper = np.exp(np.interp([tail, 1 - tail], cdf, knots))
+    inside = np.interp(np.log([(1 - band) * mean, (1 + band) * mean]), knots, cdf)
+    return mean, math.sqrt(max(second - mean**2, 0.0)), float(lower), float(upper), float(np.clip(inside[1] - inside[0], 0, 1))

@@ -1,0 +1,93 @@
+"""The joint ring-and-window estimator: noiseless recovery, calibration, stream faults, bad input."""
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from tti_core.atmosphere import preset
+from tti_core.estimate import ConfidenceKind, Status
+from tti_core.evaluation.sampling import draw_fast
+from tti_core.evaluation.signals import signal_model, stream_means
+from tti_core.joint import METHOD, estimate_joint, stream_cells
+from tti_core.joint_model import default_model
+
+CASES = [(5, 500.0, 1000.0, 50.0), (6, 750.0, 3000.0, 50.0), (22, 250.0, 1500.0, 150.0), (14, 1000.0, 300.0, 5.0)]
+
+
+@pytest.fixture(scope="module")
+def model():
+    return default_model()
+
+
+def means(atm, v, r, j):
+    return stream_means(signal_model(preset(atm)), j, v, r)
+
+
+@pytest.mark.parametrize("atm, v, r, j", CASES)
+def test_noiseless_windows_give_the_true_tti_inside_the_interval(model, atm, v, r, j):
+    m = means(atm, v, r, j)
+    est = estimate_joint(m.rings, m.window, model)
+    assert est.status in (Status.OK, Status.AT_BOUND) and est.method == METHOD
+    assert est.interval_lower_s <= r / v <= est.interval_upper_s
+    assert abs(est.tti_s - r / v) <= 2.0 * est.standard_error_s
+    if (atm, v, r) == (5, 500.0, 1000.0):  # enough signal to tell the atmosphere (elsewhere a twin may win)
+        assert est.atmosphere_index == atm
+    assert est.confidence_kind is ConfidenceKind.POSTERIOR_20PCT and 0.0 <= est.confidence <= 1.0
+    assert est.fit_cost < 1.0  # noiseless: the deviance of the true template is ~0
+
+
+def test_ninety_percent_intervals_cover_and_errors_match_the_reported_sd(model):
+    """ATM 5, 500 m/s, 1000 m, 50 mW/sr, 200 seeded windows: coverage within the 99.9 % binomial
+    band of 0.9; mean of (error / sd)^2 within the 99.9 % chi-square band of 1."""
+    n = 200
+    m = means(5, 500.0, 1000.0, 50.0)
+    draws = draw_fast(m, n, seed=11)
+    est = [estimate_joint(draws.rings[k], draws.window[k], model) for k in range(n)]
+    tti = 2.0
+    hits = sum(e.interval_lower_s <= tti <= e.interval_upper_s for e in est)
+    low, high = stats.binom.interval(0.999, n, 0.9)
+    assert low <= hits <= high
+    z2 = np.array([((e.tti_s - tti) / e.standard_error_s) ** 2 for e in est])
+    assert stats.chi2.ppf(0.0005, n) / n <= z2.mean() <= stats.chi2.ppf(0.9995, n) / n
+
+
+def test_consistent_streams_split_into_the_four_annuli():
+    rings = np.array([[5, 9, 2]] * 20)
+    window = np.tile([1, 1, 1, 1, 1, 1, 1, 0, 0, 0], 20)  # 7 a bin: A = 5, B = 2, C = 7, D = 2
+    mode, cells, fault = stream_cells(rings, window)
+    assert (mode, fault) == ("joint", "")
+    np.testing.assert_array_equal(cells.reshape(20, 4)[0], [5, 2, 7, 2])
+
+
+@pytest.mark.parametrize("rings, window, mode, words", [
+    (np.full((20, 3), 5.0), None, "rings", "window stream unusable (missing)"),
+    (None, np.full(200, 3.0), "window", "ring stream unusable (missing)"),
+    (np.full((20, 3), 5.0), np.full(200, 3.0), "rings", "inconsistent"),  # window bin 30 > rings 1 + 2 = 10
+    (np.full((20, 3), 5.0), np.full(199, 3.0), "rings", "shape (199,)"),
+    (np.full((20, 3), np.nan), np.full(200, 1.0), "window", "NaN"),
+])
+def test_an_unusable_stream_leaves_the_other(rings, window, mode, words):
+    got, _, fault = stream_cells(rings, window)
+    assert got == mode and words in fault
+
+
+def test_a_stream_fault_is_flagged_and_estimated_from_the_other_stream(model):
+    m = means(5, 500.0, 1000.0, 50.0)
+    draws = draw_fast(m, 1, seed=2)
+    for rings, window, words in ((draws.rings[0], None, "rings alone"), (None, draws.window[0], "window alone")):
+        est = estimate_joint(rings, window, model)
+        assert est.status is Status.STREAM_FAULT and words in est.message
+        assert math.isfinite(est.tti_s) and est.interval_lower_s <= est.tti_s <= est.interval_upper_s
+        assert not est.valid  # a consumer must opt in to a single-stream value
+
+
+@pytest.mark.parametrize("rings, window, status", [
+    (None, None, Status.BAD_INPUT),
+    ("rings", [1, 2], Status.BAD_INPUT),
+    (np.zeros((20, 3)), np.zeros(200), Status.NO_SIGNAL),
+    (np.full((20, 3), -1.0), np.full(200, np.inf), Status.BAD_INPUT),
+])
+def test_bad_input_is_an_invalid_estimate_not_an_exception(model, rings, window, status):
+    est = estimate_joint(rings, window, model)
+    assert est.status is status and not est.valid and est.message
