@@ -1,0 +1,65 @@
+"""The tracker fed by the joint estimator on simulated engagements (shared frames between windows).
+
+Unmarked: 24 seeded engagements each; slow: 200. Bands: the mean normalized error squared of
+independent runs at one elapsed time lies in the 99.9 % chi-square band of 1 (runs x 1 dof).
+"""
+import numpy as np
+import pytest
+from scipy import stats
+
+from tti_core.atmosphere import preset
+from tti_core.joint_eval import Engagement, rms_by_time, track_engagement
+
+#: 4000 m to 1000 m at 500 m/s: 6 s, windows from 2 s on (40 of them).
+STEADY = Engagement(preset(5), 50.0, ((500.0, 60),), 1000.0)
+#: 500 m/s for 4 s, then a manoeuvre to 300 m/s for 3 s (TTI jumps from 4 s to 6.7 s at 2000 m).
+MANOEUVRE = Engagement(preset(5), 50.0, ((500.0, 40), (300.0, 30)), 1100.0)
+CHANGE_S = 4.0
+WINDOW_S = 2.0
+
+
+def nees_band(runs: int) -> np.ndarray:
+    return stats.chi2.ppf([0.0005, 0.9995], runs) / runs
+
+
+def check_steady(runs, tolerance):
+    elapsed, rms_track, nees = rms_by_time(runs, "track")
+    _, rms_windows, _ = rms_by_time(runs, "windows")
+    band = nees_band(len(runs))
+    for t in (3.0, 4.5, 6.0):  # one window in, then further on: each from independent runs
+        k = int(np.argmin(np.abs(elapsed - t)))
+        assert band[0] <= nees[k] <= band[1], (t, nees[k], band)
+    assert rms_track[-1] < 0.25 * rms_track[0]  # the error falls as the source closes
+    # the later windows carry most information (the source is closer), so the track gains little
+    # over the latest window; it must not lose: rms ratio <= 1 + the noise of the run count
+    assert np.mean(rms_track[20:] / rms_windows[20:]) <= tolerance
+    assert all(r.resets == 0 for r in runs)
+
+
+def check_recovery(runs):
+    """From one window after the change on (the windows then hold post-change frames only) plus the
+    reset delay, the track's error is back within its gate: |error| <= 4 sd in 95 % of the outputs."""
+    assert np.mean([r.resets >= 1 for r in runs]) >= 0.75  # the gate sees the change (most runs)
+    z = []
+    for run in runs:
+        after = run.elapsed_s >= CHANGE_S + WINDOW_S + 0.3
+        z += [abs(o.tti_s - t) / o.standard_error_s for o, t, a in zip(run.track, run.tti_s, after) if a]
+    assert np.mean(np.array(z) <= 4.0) >= 0.95
+
+
+def test_the_track_error_falls_as_its_uncertainty_says():
+    check_steady(track_engagement(STEADY, 24, seed=1), tolerance=1.1)
+
+
+def test_the_track_recovers_one_window_after_a_manoeuvre():
+    check_recovery(track_engagement(MANOEUVRE, 16, seed=2))
+
+
+@pytest.mark.slow
+def test_the_track_error_falls_as_its_uncertainty_says_200_runs():
+    check_steady(track_engagement(STEADY, 200, seed=3), tolerance=1.03)
+
+
+@pytest.mark.slow
+def test_the_track_recovers_one_window_after_a_manoeuvre_200_runs():
+    check_recovery(track_engagement(MANOEUVRE, 200, seed=4))
