@@ -99,7 +99,8 @@ def pool(rows: Iterable[dict]) -> dict:
                                                                             n_valid, 0.0)),
     }
     ratio = get("rms_s") / get("crlb_s") if rows and "crlb_s" in rows[0] else np.array([])
-    out["median_rms_over_crlb"] = float(np.nanmedian(ratio)) if np.isfinite(ratio).any() else math.nan
+    ratio = ratio[~np.isnan(ratio)]
+    out["median_rms_over_crlb"] = float(np.median(ratio)) if ratio.size else math.nan
     return out
 
 

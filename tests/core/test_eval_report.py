@@ -1,0 +1,51 @@
+"""`tti-eval report`: figures, tables and summary.md from campaign directories, every number computed."""
+import gzip
+import json
+
+import pytest
+
+from tti_core.evaluation.cli import main
+from tti_core.evaluation.figures import MAX_BYTES
+from tti_core.evaluation.report import THESIS_CF_RMS_S, THESIS_TABLE_4_1, build_report
+
+
+@pytest.fixture(scope="module")
+def campaigns(tmp_path_factory):
+    root = tmp_path_factory.mktemp("campaigns")
+    common = ["--reps", "2", "--workers", "1", "--no-progress"]
+    assert main(["run", "--set", "thesis-cells", "--where", "atmosphere=3,5,6", "--out", str(root / "thesis")]
+                + common) == 0
+    assert main(["run", "--set", "offgrid", "--where", "intensity_mw_sr=50", "--where", "velocity_mps=615",
+                 "--where", "range_m=1262,3371", "--estimators", "pm-thesis,cf-thesis", "--out", str(root / "offgrid")]
+                + common) == 0
+    return root
+
+
+def test_report_writes_small_figures_and_a_summary_with_the_thesis_numbers(campaigns, tmp_path):
+    out = tmp_path / "results"
+    written = build_report(campaigns / "thesis", campaigns / "offgrid", out)
+    names = {p.name for p in written}
+    for name in ("fig3_08_pm_mean.png", "fig3_09_pm_ozone_bias.png", "fig3_11_pm_rms.png", "fig3_13_pm_atm_mean.png",
+                 "fig3_14_pm_atm_rms.png", "fig4_10_cf_convergence.png", "fig4_11_cf_mean.png", "fig4_12_cf_rms.png",
+                 "fig4_13_cf_atm_mean.png", "fig4_14_cf_atm_rms.png", "rms_over_crlb.png", "coverage.png",
+                 "offgrid.png", "summary.md", "summary.json", "thesis_results.csv.gz", "offgrid_results.csv.gz"):
+        assert name in names, name
+    for png in out.glob("*.png"):
+        assert 0 < png.stat().st_size < MAX_BYTES and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    summary = (out / "summary.md").read_text()
+    assert f"{THESIS_TABLE_4_1[5.0][0]:g} / " in summary  # table 4.1: the thesis's 40.5 beside ours
+    assert all(f"| {THESIS_CF_RMS_S[cell]:g} |" in summary for cell in THESIS_CF_RMS_S)
+    assert "3 atmospheres pooled" in summary and "## Off the canonical grid" in summary
+    data = json.loads((out / "summary.json").read_text())
+    assert {h["estimator"] for h in data["headline"]} == {"pm-thesis", "pm-poisson", "cf-thesis", "cf-profile"}
+    assert len(data["design8_cells"]) == 8 and data["offgrid"]
+    with gzip.open(out / "thesis_results.csv.gz", "rt") as f:
+        assert f.read() == (campaigns / "thesis" / "results.csv").read_text()
+
+
+@pytest.mark.slow
+def test_report_is_reproducible(campaigns, tmp_path):
+    first, second = build_report(campaigns / "thesis", None, tmp_path / "a"), build_report(campaigns / "thesis", None,
+                                                                                             tmp_path / "b")
+    for a, b in zip(first, second):
+        assert a.read_bytes() == b.read_bytes(), a.name
