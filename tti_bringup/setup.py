@@ -28,6 +28,7 @@ setup(
             "bag_recover = tti_bringup.bag_recover:main",
             "pipeline = tti_bringup.pipeline:main",
             "demo = tti_bringup.demo:main",
+            "reference_bags = tti_bringup.reference_bags:main",
         ],
     },
 )

@@ -191,3 +191,12 @@ def test_sigkill_leaves_completed_chunks_that_recover(tmp_path):
     assert got == read_mcap(tmp_path / "recovered")
     want = [("/uv/frame", 10**9 + k * 10**7, plain(m)) for k, m in enumerate(frames[:len(salvaged)])]
     assert got == want
+
+
+def test_bag_info_summarizes_like_ros2_bag_info(recorded):
+    from tti_bringup.bag_info import describe
+    path, _ = recorded
+    text = describe(path)
+    assert "Storage id:        mcap" in text and "ROS Distro:        jazzy" in text
+    for topic in TOPICS.values():
+        assert f"Topic: {topic} |" in text and f"Count: {N_EACH} |" in text

@@ -23,7 +23,7 @@ PROJECT_PACKAGES = ("tti_sensor_sim", "tti_estimator", "tti_bringup")
 #: Command-line tools that are not one node (offline bag tools; runners of many nodes): tested
 #: where their job is.
 OFFLINE_TOOLS = {("tti_bringup", "bag_info"), ("tti_bringup", "bag_recover"), ("tti_bringup", "pipeline"),
-                 ("tti_bringup", "demo")}
+                 ("tti_bringup", "demo"), ("tti_bringup", "reference_bags")}
 
 
 def start_arguments(tmp_path):

@@ -7,15 +7,16 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import yaml
 from rosbags.rosbag2 import Reader
 
 
 def describe(path: str | Path) -> str:
     """The summary text of the bag at path."""
     path = Path(path)
+    meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     with Reader(path) as reader:
         size = sum(f.stat().st_size for f in path.iterdir() if f.is_file())
-        meta = reader.metadata
         lines = [
             f"Files:             {', '.join(str(p) for p in meta['relative_file_paths'])}",
             f"Bag size:          {size / 2**20:.1f} MiB",

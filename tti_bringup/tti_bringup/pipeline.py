@@ -82,16 +82,19 @@ def default_scenario_file() -> str:
 
 
 def node_specs(scenario: Scenario, fast: bool, record_dir: str | None, estimators: list[str],
-               processes: bool) -> list[NodeSpec]:
-    """The pipeline's nodes, consumers first so that they are listening when frames start."""
+               processes: bool, record_topics: list[str] | None = None) -> list[NodeSpec]:
+    """The pipeline's nodes, consumers first so that they are listening when frames start.
+    The recorder takes every project topic, or record_topics."""
     specs = []
     if record_dir:
-        specs.append(NodeSpec("tti_bringup", "record", "tti_bringup.record:Recorder", "record",
-                              {"output": record_dir, "use_sim_time": fast}))
+        params = {"output": record_dir, "use_sim_time": fast}
+        if record_topics:
+            params["topics"] = list(record_topics)
+        specs.append(NodeSpec("tti_bringup", "record", "tti_bringup.record:Recorder", "record", params))
     specs += [ESTIMATORS[name] for name in estimators]
     specs.append(NodeSpec("tti_estimator", "aoa_rings", "tti_estimator.aoa_rings:AoaRingsNode", "aoa_rings"))
     sim_params = {**scenario.to_dict(), "realtime": not fast, "wait_for_subscribers": 1 + bool(record_dir),
-                  "max_frames_ahead": 10 if processes else 0}
+                  "start_delay_s": 0.5, "max_frames_ahead": 10 if processes else 0}
     specs.append(NodeSpec("tti_sensor_sim", "uv_imager", "tti_sensor_sim.uv_imager:UvImagerNode", "uv_imager",
                           sim_params))
     return specs

@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
@@ -55,7 +56,9 @@ class Recorder(Node):
         self._subs = {}
         self._skipped: set[str] = set()
         self._discover()
-        self.create_timer(self.p.discovery_period_s, self._discover)
+        # discovery on the steady clock: under use_sim_time the node clock stands still until /clock
+        # ticks, and the simulator waits for this recorder before it ticks
+        self.create_timer(self.p.discovery_period_s, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording to {self.p.output} ({self.p.compression} chunks)")
 
     def _wanted(self, topic: str) -> bool:

@@ -37,6 +37,8 @@ RUN_PARAMS = [
     Param("stamp_from_clock", False, "stamp frames from the node clock at start instead of start_time_s"),
     Param("wait_for_subscribers", 0, "wait for this many /uv/frame subscribers before the first frame", low=0, high=100),
     Param("wait_timeout_s", 30.0, "longest wait for subscribers before starting anyway", "s", low=0.0, high=3600.0),
+    Param("start_delay_s", 0.0, "wait this long after the subscribers matched, before the first frame (lets every "
+          "reader finish matching: a recorder must not miss frame 0)", "s", low=0.0, high=60.0),
     Param("max_frames_ahead", 10, "as fast as possible: frames ahead of the last /uv/window seen (0: no pacing)",
           "frames", low=0, high=100000),
     Param("qos_reliability", "reliable", "reliability of /uv/frame", choices=tuple(qos.RELIABILITY)),
@@ -64,6 +66,7 @@ class UvImagerNode(Node):
         self.next_frame = 0
         self.finished = False
         self._wait_started = time.monotonic()
+        self._matched_at = None
         self._stalled_since = None
         period = scenario.frame_period_s if self.p.realtime else 0.0
         self.timer = self.create_timer(period, self._tick)
@@ -86,11 +89,8 @@ class UvImagerNode(Node):
 
     def _ready(self) -> bool:
         """Whether the next frame may go out: subscribers present, downstream keeping up."""
-        if self.next_frame == 0 and self.frame_pub.get_subscription_count() < self.p.wait_for_subscribers:
-            if time.monotonic() - self._wait_started < self.p.wait_timeout_s:
-                return False
-            self.diag.problem("no_subscribers", f"starting without {self.p.wait_for_subscribers} subscribers "
-                              f"after {self.p.wait_timeout_s:g} s")
+        if self.next_frame == 0 and not self._start_allowed():
+            return False
         if not self.pacing or self.count_publishers("/uv/window") == 0:
             return True
         if self.next_frame - self.last_window_index <= self.p.max_frames_ahead:
@@ -101,6 +101,20 @@ class UvImagerNode(Node):
             self.diag.problem("downstream_stalled", "/uv/window stopped advancing for 5 s; pacing off")
             self.pacing = False
         return False
+
+    def _start_allowed(self) -> bool:
+        """Before frame 0: enough subscribers (or the wait timed out), then start_delay_s more."""
+        now = time.monotonic()
+        if self._matched_at is None:
+            if self.frame_pub.get_subscription_count() >= self.p.wait_for_subscribers:
+                self._matched_at = now
+            elif now - self._wait_started >= self.p.wait_timeout_s:
+                self.diag.problem("no_subscribers", f"starting without {self.p.wait_for_subscribers} subscribers "
+                                  f"after {self.p.wait_timeout_s:g} s")
+                self._matched_at = now
+            else:
+                return False
+        return now - self._matched_at >= self.p.start_delay_s
 
     def _tick(self) -> None:
         if self.finished or not self._ready():

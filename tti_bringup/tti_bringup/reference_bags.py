@@ -1,0 +1,108 @@
+"""reference_bags: (re)generate the regression bags in bags/ and say how the estimates moved.
+
+    ros2 run tti_bringup reference_bags            # regenerate, print the change per estimator
+    ros2 run tti_bringup reference_bags --check    # regenerate into a temporary place, change nothing
+
+Two engagements, each holding the estimates the code produced when it was recorded:
+- full_image: frames of six 32 x 32 sensors, 3 s, with the ring sums, the truth and every estimate;
+- ring_level: the default demo engagement (128 x 128 sensors, 4500 m to 150 m at 500 m/s),
+  recorded from the ring sums on (no frames), so it stays small.
+tests/ros/test_regression.py replays each through the nodes and compares every estimate.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import shutil
+import sys
+import tempfile
+from collections import defaultdict
+from pathlib import Path
+
+from rclpy.serialization import deserialize_message
+
+from tti_bringup.pipeline import ESTIMATORS, node_specs, resolve_scenario, run_composed
+from tti_core.bagio import read_bag
+from tti_core.scenario import Scenario
+from tti_msgs.msg import TtiEstimate
+
+FAMILIES = list(ESTIMATORS)
+ESTIMATE_TOPICS = [f"/tti/{f}/{kind}" for f in FAMILIES for kind in ("estimate", "confidence")]
+SUMS_TOPICS = ["/uv/rings", "/uv/window", "/tti/truth"]
+
+REFERENCES = {
+    "full_image": (Scenario(intensity_mw_sr=150.0, velocity_mps=600.0, start_range_m=2100.0, duration_s=2.995,
+                            azimuth_deg=25.0, elevation_deg=-15.0, n_pixels=32, seed=21),
+                   ["/uv/frame"] + SUMS_TOPICS + ESTIMATE_TOPICS),
+    "ring_level": (resolve_scenario("", {}), SUMS_TOPICS + ESTIMATE_TOPICS),
+}
+
+
+def cpu_signature() -> str:
+    """The processor the bags were made on: floating-point results are exact only on the same kind."""
+    for line in Path("/proc/cpuinfo").read_text().splitlines() if Path("/proc/cpuinfo").exists() else []:
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip() + " " + platform.machine()
+    return platform.processor() or platform.machine()
+
+
+def record(name: str, out_dir: Path) -> Path:
+    """Run the engagement through every node in one process, recording the reference topics."""
+    scenario, topics = REFERENCES[name]
+    bag = out_dir / name
+    specs = node_specs(scenario, fast=True, record_dir=str(bag), estimators=FAMILIES, processes=False,
+                       record_topics=topics)
+    code = run_composed(specs)
+    if code:
+        raise SystemExit(f"reference_bags: recording {name} failed with exit code {code}")
+    (bag / "cpu.txt").write_text(cpu_signature() + "\n")
+    return bag
+
+
+def estimates(bag: Path) -> dict[str, dict[int, TtiEstimate]]:
+    """method family -> stamp [ns] -> TtiEstimate, from a bag."""
+    out = defaultdict(dict)
+    for msg in read_bag(bag, [t for t in ESTIMATE_TOPICS if t.endswith("/estimate")]):
+        est = deserialize_message(msg.data, TtiEstimate)
+        out[msg.topic.split("/")[2]][est.header.stamp.sec * 10**9 + est.header.stamp.nanosec] = est
+    return out
+
+
+def movement(old: Path, new: Path) -> list[str]:
+    """How each estimator's estimates moved between two versions of a bag."""
+    lines = []
+    before, after = estimates(old), estimates(new)
+    for family in sorted(set(before) | set(after)):
+        a, b = before.get(family, {}), after.get(family, {})
+        common = sorted(set(a) & set(b))
+        deltas = [b[s].tti_s - a[s].tti_s for s in common if a[s].valid and b[s].valid]
+        status = sum(a[s].status != b[s].status for s in common)
+        worst = max((abs(d) for d in deltas if math.isfinite(d)), default=0.0)
+        lines.append(f"  {family}: {len(a)} -> {len(b)} estimates, {status} status changes, "
+                     f"max |dTTI| {worst:.3g} s over {len(deltas)} both-valid")
+    return lines
+
+
+def main(args=None) -> int:
+    parser = argparse.ArgumentParser(prog="reference_bags", description=__doc__.splitlines()[0])
+    parser.add_argument("--bags", default="bags", help="directory of the reference bags")
+    parser.add_argument("--check", action="store_true", help="only report how regenerating would move them")
+    opts = parser.parse_args(sys.argv[1:] if args is None else args)
+    target = Path(opts.bags)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in REFERENCES:
+            fresh = record(name, Path(tmp))
+            old = target / name
+            print(f"{name}:")
+            print("\n".join(movement(old, fresh)) if old.exists() else "  new")
+            if not opts.check:
+                shutil.rmtree(old, ignore_errors=True)
+                shutil.copytree(fresh, old)
+    size = sum(f.stat().st_size for f in target.rglob("*") if f.is_file())
+    print(f"reference bags in {target}: {size / 1e6:.1f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
