@@ -24,6 +24,8 @@ setup(
             "aoa_rings = tti_estimator.aoa_rings:main",
             "param_match = tti_estimator.param_match:main",
             "curve_fit = tti_estimator.curve_fit:main",
+            "fusion = tti_estimator.fusion:main",
+            "tracker = tti_estimator.tracker:main",
         ],
     },
 )

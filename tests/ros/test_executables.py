@@ -34,6 +34,10 @@ def start_arguments(tmp_path):
         ("tti_bringup", "play"): ("play", ["-p", f"bag:={tmp_path / 'bag'}", "-p", "start_delay_s:=30.0"], ()),
         ("tti_estimator", "curve_fit"): ("curve_fit", ["-p", "method:=thesis"], ()),
         ("tti_estimator", "param_match"): ("param_match", ["-p", "method:=thesis"], ()),
+        ("tti_estimator", "aoa_rings"): ("aoa_rings", [], ()),
+        ("tti_estimator", "fusion"): ("fusion", [], ()),
+        ("tti_estimator", "tracker"): ("tracker", [], ()),
+        ("tti_sensor_sim", "uv_imager"): ("uv_imager", ["-p", "wait_for_subscribers:=1", "-p", "wait_timeout_s:=600.0"], ()),
     }
 
 

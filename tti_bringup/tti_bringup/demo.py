@@ -146,30 +146,35 @@ def write_csv(rows: list[Row], path: str) -> None:
 
 
 def plot(rows: list[Row], families: list[str], path: str, title: str) -> None:
-    """Estimates (points) and intervals (bands) against the true TTI, over engagement time."""
+    """One panel per estimator: its estimates (points) and intervals (band) against the true TTI."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
     t0 = min(r.stamp_s for r in rows)
-    truth = sorted({(r.stamp_s, r.true_tti_s) for r in rows if math.isfinite(r.true_tti_s)})
-    ax.plot([t - t0 for t, _ in truth], [v for _, v in truth], "k-", lw=2, label="true TTI")
-    for family in families:
+    truth = sorted({(r.stamp_s - t0, r.true_tti_s) for r in rows if math.isfinite(r.true_tti_s)})
+    top = max(v for _, v in truth) * 1.5
+    cols = min(3, len(families))
+    fig, axes = plt.subplots((len(families) + cols - 1) // cols, cols, figsize=(4 * cols, 3.2 * ((len(families) + cols - 1) // cols)),
+                             dpi=80, sharex=True, sharey=True, squeeze=False)
+    for ax, family in zip(axes.flat, families):
+        ax.plot([t for t, _ in truth], [v for _, v in truth], "k-", lw=1.5, label="true TTI")
         mine = [r for r in rows if r.family == family and r.valid]
-        if not mine:
-            continue
-        t = [r.stamp_s - t0 for r in mine]
-        line, = ax.plot(t, [r.tti_s for r in mine], ".", ms=4, label=LABELS[family])
-        lower = [r.lower_s if math.isfinite(r.lower_s) else r.tti_s for r in mine]
-        upper = [min(r.upper_s, 2 * r.tti_s + 5) if math.isfinite(r.lower_s) else r.tti_s for r in mine]
-        ax.fill_between(t, lower, upper, color=line.get_color(), alpha=0.15, lw=0)
-    ax.set_xlabel("engagement time [s]")
-    ax.set_ylabel("time to intercept [s]")
-    ax.set_ylim(0, max(v for _, v in truth) * 1.6)
-    ax.set_title(title, fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+        if mine:
+            t = [r.stamp_s - t0 for r in mine]
+            lower = [r.lower_s if math.isfinite(r.lower_s) else r.tti_s for r in mine]
+            upper = [min(r.upper_s, top) if math.isfinite(r.lower_s) else r.tti_s for r in mine]
+            ax.fill_between(t, lower, upper, color="C0", alpha=0.25, lw=0, label="90 % interval")
+            ax.plot(t, [min(r.tti_s, top) for r in mine], ".", color="C3", ms=3, label="estimate")
+        ax.set_title(f"{LABELS[family]} ({len(mine)} valid)", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.set_ylim(0, top)
+    for ax in axes.flat[len(families):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="upper right")
+    fig.supxlabel("engagement time [s]", fontsize=9)
+    fig.supylabel("time to intercept [s]", fontsize=9)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -73,6 +73,8 @@ ESTIMATORS = {
     "curve_fit": NodeSpec("tti_estimator", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "curve_fit",
                           {"method": "profile"}),
     "curve_fit_thesis": _thesis_variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "thesis"),
+    "fusion": NodeSpec("tti_estimator", "fusion", "tti_estimator.fusion:FusionNode", "fusion"),
+    "track": NodeSpec("tti_estimator", "tracker", "tti_estimator.tracker:TrackerNode", "tracker"),
 }
 # Each estimator name is also its topic family: it publishes /tti/<name>/estimate and /confidence.
 

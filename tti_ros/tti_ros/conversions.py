@@ -15,6 +15,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import Image
 
+from tti_core.estimate import ConfidenceKind, Status
 from tti_core.estimate import TtiEstimate as CoreEstimate
 from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate, UvFrame
 
@@ -156,3 +157,22 @@ def estimate_to_msgs(est: CoreEstimate, stamp_ns: int, window_start_ns: int,
                       confidence_kind=int(est.confidence_kind), fit_cost=float(est.fit_cost))
     c.header = e.header
     return e, c
+
+
+def msgs_to_estimate(e: TtiEstimate, c: TtiConfidence) -> CoreEstimate:
+    """The tti_core estimate carried by a TtiEstimate and its TtiConfidence (the inverse of estimate_to_msgs)."""
+    try:
+        status = Status(e.status)
+    except ValueError:
+        status = Status.BAD_INPUT
+    try:
+        kind = ConfidenceKind(c.confidence_kind)
+    except ValueError:
+        kind = ConfidenceKind.NONE
+    return CoreEstimate(method=e.method, status=status, message=e.message, tti_s=e.tti_s, range_m=e.range_m,
+                        velocity_mps=e.closing_velocity_mps, intensity_mw_sr=e.intensity_mw_sr,
+                        atmosphere_index=e.atmosphere_index, iterations=e.iterations,
+                        standard_error_s=c.standard_error_s, interval_lower_s=c.interval_lower_s,
+                        interval_upper_s=c.interval_upper_s, interval_level=c.interval_level,
+                        confidence=c.confidence, confidence_kind=kind, fit_cost=c.fit_cost,
+                        compute_time_s=e.compute_time_s)
