@@ -27,16 +27,17 @@ import numpy as np
 from .joint_model import P_FLOOR, JointModel
 
 MASS_CUT = 12.0  # points below max log posterior - 12 carry < 1e-5 of the mode's mass
-#: Lattice steps at most sd / RESOLVE: ln T at its sd (its marginal is read as a piecewise
-#: density, whose variance, less Sheppard's h^2 / 12, is exact to O(h^4)), ln v coarser
-#: (integrated out by the midpoint rule, whose error for a smooth integrand falls faster than
-#: any power of step / sd).
-RESOLVE = (1.0, 0.75)
+#: Lattice steps at most sd / RESOLVE: ln T finely (its marginal is read as a piecewise density,
+#: which adds h^2 / 12 to the variance: 4 % of it at h = sd / 1.5), ln v coarser (integrated out
+#: by the midpoint rule, whose error for a smooth integrand falls faster than any power of
+#: step / sd).
+RESOLVE = (1.5, 0.75)
 SLACK_RESOLVED = 2.0  # nats of score slack a lattice may have and still be the quadrature
 NEWTON_STEPS = 6
 CONVERGED_SD = 0.05  # a Newton step below this many sds on both axes ends the search
 HALF_WIDTH_SD = math.sqrt(2.0 * MASS_CUT)  # a Gaussian is MASS_CUT below its peak there
 MAX_WIDENINGS = 3
+MAX_REFINES = 4
 #: Newton drops an atmosphere whose Laplace evidence, at a peak within reach, falls more than
 #: MASS_CUT + this below the best (a margin: the peaks are not converged yet).
 NEWTON_MARGIN = 5.0
@@ -77,15 +78,16 @@ def _score(model: JointModel, mode: str, counts, atm, x, y) -> np.ndarray:
     return log_likelihood(counts, model.templates(mode, atm, x, y)) + x + 2.0 * y
 
 
-def _resolution_slack(atm, x, y, score, steps) -> float:
-    """A quarter of the drop from the best node to its worse neighbour, summed over the two axes."""
+def _axis_slacks(x, y, score, hx: float, hy: float) -> tuple[float, float]:
+    """Per axis, a quarter of the drop from the best point to its worse neighbour on that axis (one
+    lattice of steps hx, hy): how far below the peak between the points the best may lie."""
     best = int(np.argmax(score))
-    same = atm == atm[best]
-    slack = 0.0
-    for dx, dy in ((steps[0], 0.0), (0.0, steps[1])):
-        near = same & (np.abs(np.abs(x - x[best]) - dx) < 1e-9) & (np.abs(np.abs(y - y[best]) - dy) < 1e-9)
-        slack += 0.25 * float(np.max(score[best] - score[near], initial=0.0))
-    return slack
+    out = []
+    for dx, dy in ((hx, 0.0), (0.0, hy)):
+        near = (np.abs(np.abs(x - x[best]) - dx) < 1e-9 * max(hx, hy)) & (np.abs(np.abs(y - y[best]) - dy)
+                                                                         < 1e-9 * max(hx, hy))
+        out.append(0.25 * float(np.max(score[best] - score[near], initial=0.0)))
+    return out[0], out[1]
 
 
 def _spread(cells: Cells) -> tuple[float, float]:
@@ -127,7 +129,7 @@ def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
         rise = gx * dx + gy * dy + np.where(concave, 0.5 * (hxx * dx * dx + 2 * hxy * dx * dy + hyy * dy * dy), 0.0)
         evidence = f[:, 0] + np.maximum(rise, 0.0) + 0.5 * np.log(np.linalg.det(2 * np.pi * cov))
         sd_x, sd_y = np.sqrt(cov[:, 0, 0]), np.sqrt(cov[:, 1, 1])
-        result = (atm, (x, y), cov, evidence)
+        result = (atm, (x, y), cov, evidence, concave)
         if np.all(concave & (np.abs(dx) < CONVERGED_SD * sd_x) & (np.abs(dy) < CONVERGED_SD * sd_y)):
             break
         # drop only atmospheres whose model peak is within this step's reach (their evidence is
@@ -167,11 +169,48 @@ def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov) -> C
     return Cells(atm[owner], px, py, h[owner, 0], h[owner, 1], score - px - 2.0 * py)
 
 
+def _resolve(model: JointModel, mode: str, counts, cells: Cells) -> tuple[Cells, int]:
+    """Refine, per atmosphere, the axes its lattice does not resolve (axis slack above
+    SLACK_RESOLVED / 2): 4 times finer over the span of its points with mass, widened by one old
+    step each side (a peak on the prior box's edge, where Newton's Hessian does not apply).
+    Returns the cells and how many points were scored."""
+    scored = 0
+    for _ in range(MAX_REFINES):
+        parts, changed = [], False
+        floor = cells.log_post.max() - MASS_CUT
+        for k in np.unique(cells.atm):
+            mine = np.flatnonzero(cells.atm == k)
+            x, y, hx, hy = cells.x[mine], cells.y[mine], cells.hx[mine[0]], cells.hy[mine[0]]
+            slack = _axis_slacks(x, y, cells.log_post[mine], hx, hy)
+            mass = cells.log_post[mine] >= floor
+            if max(slack) <= SLACK_RESOLVED / 2 or not mass.any():
+                parts.append(mine)
+                continue
+            fx, fy = (4 if a > SLACK_RESOLVED / 2 else 1 for a in slack)
+            nx, ny = hx / fx, hy / fy
+            gx = np.arange(x[mass].min() - hx, x[mass].max() + hx + nx / 2, nx)
+            gy = np.arange(y[mass].min() - hy, y[mass].max() + hy + ny / 2, ny)
+            px, py = (a.ravel() for a in np.meshgrid(gx, gy, indexing="ij"))
+            inside = model.in_box(px, py)
+            px, py = px[inside], py[inside]
+            owner = np.full(px.size, k)
+            like = _score(model, mode, counts, owner, px, py) - px - 2.0 * py
+            parts.append(Cells(owner, px, py, np.full(px.size, nx), np.full(px.size, ny), like))
+            scored += px.size
+            changed = True
+        if not changed:
+            break
+        cells = Cells(*(np.concatenate([getattr(cells, f)[p] if isinstance(p, np.ndarray) else getattr(p, f)
+                                        for p in parts]) for f in ("atm", "x", "y", "hx", "hy", "log_like")))
+    return cells, scored
+
+
 def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[Cells, int]:
     """The quadrature cells of the posterior, and how many points were scored (see the module docstring)."""
     atm, x, y, log_p, abs_log_p = model.coarse(mode)
     log_post = (log_p @ counts.astype(np.float32)).astype(float) + x + 2.0 * y
-    slack = 1e-6 * float(counts @ abs_log_p) + _resolution_slack(atm, x, y, log_post, model.steps)
+    best = atm == atm[int(np.argmax(log_post))]
+    slack = 1e-6 * float(counts @ abs_log_p) + sum(_axis_slacks(x[best], y[best], log_post[best], *model.steps))
     kept = np.flatnonzero(log_post >= log_post.max() - MASS_CUT - slack)
     steps = np.broadcast_to(np.array(model.steps), (kept.size, 2))
     coarse = Cells(atm[kept], x[kept], y[kept], steps[:, 0], steps[:, 1], log_post[kept] - x[kept] - 2.0 * y[kept])
@@ -183,11 +222,15 @@ def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[C
         mine = np.flatnonzero(coarse.atm == k)
         starts.append(mine[np.argmax(coarse.log_post[mine])])
     starts = np.array(starts)
-    peak_atm, centre, cov, evidence = _newton_peaks(model, mode, counts, coarse.atm[starts], coarse.x[starts],
-                                                    coarse.y[starts])
-    keep = evidence >= evidence.max() - MASS_CUT
+    peak_atm, centre, cov, evidence, concave = _newton_peaks(model, mode, counts, coarse.atm[starts],
+                                                             coarse.x[starts], coarse.y[starts])
+    # the Laplace evidence ranks concave peaks; a peak that is not (on the prior box's edge) keeps
+    # its atmosphere, to be weighed by its lattice
+    top = evidence[concave].max() if concave.any() else -np.inf
+    keep = ~concave | (evidence >= top - MASS_CUT)
     cells = _local_lattices(model, mode, counts, peak_atm[keep], (centre[0][keep], centre[1][keep]), cov[keep])
-    return cells, atm.size + 9 * NEWTON_STEPS * starts.size + cells.atm.size  # Newton points: at most
+    cells, refined = _resolve(model, mode, counts, cells)
+    return cells, atm.size + 9 * NEWTON_STEPS * starts.size + cells.atm.size + refined  # Newton points: at most
 
 
 def tti_summary(cells: Cells, interval_level: float, band: float) -> tuple[float, float, float, float, float]:
@@ -200,9 +243,7 @@ def tti_summary(cells: Cells, interval_level: float, band: float) -> tuple[float
     w, x, hx = cells.weights, cells.x, cells.hx
     half = hx / 2
     mean = float(w @ (np.exp(x) * np.sinh(half) / half))
-    # Sheppard: a smooth density read as cells of width h has its variance inflated by h^2 / 12
-    # (in ln T, i.e. by (T h)^2 / 12 in T to first order)
-    second = float(w @ (np.exp(2 * x) * (np.sinh(hx) / hx - hx**2 / 12)))
+    second = float(w @ (np.exp(2 * x) * np.sinh(hx) / hx))
     knots = np.concatenate([x - half, x + half])
     slope = np.concatenate([w / hx, -w / hx])
     order = np.argsort(knots, kind="stable")
