@@ -113,3 +113,61 @@ def test_a_gap_resets_the_window_and_bad_sums_are_reported():
     got, diag = run_node(ParamMatchNode, "/uv/rings", "param_match", msgs, expected_count=8, method="thesis")
     assert list(got) == [T0_NS + (b + 1) * 10**8 for b in range(32, 40)]
     assert diag["bad_message"] == 1 and diag["window_reset"] >= 1
+
+
+def both_streams(n_bins=24, seed=4, intensity=50.0, v=500.0, range_end=1200.0):
+    """Ring bins and window frames of the SAME Poisson frames: per-annulus draws A, B, C, D."""
+    annuli = SignalModel(preset(5), ring_radii_deg=(2.5, 10.0, 14.0, 45.0))
+    rng = np.random.default_rng(seed)
+    n_frames = 10 * n_bins
+    frame_means = annuli.frame_means(intensity, v, range_end, n_frames)  # (frames, 4)
+    abcd = rng.poisson(frame_means)
+    window = abcd[:, 0] + abcd[:, 1]
+    rings = np.stack([abcd[:, 0], abcd[:, 1] + abcd[:, 2], abcd[:, 3]], axis=1).reshape(n_bins, 10, 3).sum(axis=1)
+    msgs = []
+    for k in range(n_frames):
+        m = RingSums(first_frame_index=k, last_frame_index=k, frames_binned=1, integration_time_s=0.01,
+                     ring_inner_radius_deg=[0.0], ring_outer_radius_deg=[10.0], sums=[int(window[k])], pixels=[300])
+        m.header.stamp = ns_to_stamp(T0_NS + (k + 1) * 10**7)
+        msgs.append(("/uv/window", m))
+        if (k + 1) % 10 == 0:
+            b = k // 10
+            r = RingSums(first_frame_index=10 * b, last_frame_index=k, frames_binned=10, integration_time_s=0.1,
+                         ring_inner_radius_deg=[0.0, 2.5, 14.0], ring_outer_radius_deg=[2.5, 14.0, 45.0],
+                         sums=[int(x) for x in rings[b]], pixels=[20, 900, 8000])
+            r.header.stamp = m.header.stamp
+            msgs.append(("/uv/rings", r))
+    return msgs, rings, window
+
+
+def test_fusion_node_equals_the_library_and_tracker_follows():
+    from tti_core.joint import estimate_joint
+    from tti_core.joint_model import default_model
+    from tti_estimator.fusion import FusionNode
+    from tti_estimator.tracker import TrackerNode
+    msgs, rings, window = both_streams()
+    with ros_context() as ctx:
+        probe = rclpy.create_node("probe", context=ctx)
+        fusion, tracker = make_node(FusionNode, ctx), make_node(TrackerNode, ctx, publish_on_frames=True)
+        got = {"fusion": {}, "track": {}}
+        for fam in got:
+            probe.create_subscription(TtiEstimate, f"/tti/{fam}/estimate",
+                                      lambda m, f=fam: got[f].__setitem__(stamp_to_ns(m.header.stamp), m), 1000)
+        pubs = {t: probe.create_publisher(RingSums, t, 1000) for t in ("/uv/window", "/uv/rings")}
+        nodes = [probe, fusion, tracker]
+        assert spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values())
+                          and probe.count_publishers("/tti/track/estimate"), nodes)
+        queue = list(msgs)
+        probe.create_timer(0.0, lambda: pubs[queue[0][0]].publish(queue.pop(0)[1]) if queue else None)
+        assert spin_until(lambda: len(got["fusion"]) == 5 and not queue, nodes, timeout_s=60)
+        spin_until(lambda: len(got["track"]) >= 240, nodes, timeout_s=10)
+        close([tracker, fusion, probe])
+    model = default_model()
+    for i, (stamp, est) in enumerate(sorted(got["fusion"].items())):
+        lib = estimate_joint(rings[i:i + 20], window[10 * i:10 * i + 200], model)
+        assert stamp == T0_NS + (200 + 10 * i) * 10**7
+        assert (est.status, est.tti_s) == (lib.status, lib.tti_s)
+    track = [m for _, m in sorted(got["track"].items())]
+    assert len(track) >= 240 and not track[0].valid and track[-1].valid  # no track before the first window
+    last_fusion = got["fusion"][max(got["fusion"])]
+    assert abs(track[-1].tti_s - last_fusion.tti_s) < 0.2  # the track follows its input

@@ -24,6 +24,8 @@ from tti_bringup.reference_bags import ESTIMATE_TOPICS, cpu_signature  # noqa: E
 from tti_core.bagio import read_bag  # noqa: E402
 from tti_estimator.aoa_rings import AoaRingsNode  # noqa: E402
 from tti_estimator.curve_fit import CurveFitNode  # noqa: E402
+from tti_estimator.fusion import FusionNode  # noqa: E402
+from tti_estimator.tracker import TrackerNode  # noqa: E402
 from tti_estimator.param_match import ParamMatchNode  # noqa: E402
 from tti_msgs.msg import TtiConfidence, TtiEstimate  # noqa: E402
 from tti_ros.conversions import stamp_to_ns  # noqa: E402
@@ -41,7 +43,8 @@ def estimator_nodes(ctx):
         return cls(context=ctx, cli_args=["--ros-args", "-r", f"__node:={family}_thesis", *remaps,
                                           *[a for k, v in params.items() for a in ("-p", f"{k}:={v}")]])
     return [make_node(ParamMatchNode, ctx, method="poisson"), thesis(ParamMatchNode, "param_match", method="thesis"),
-            make_node(CurveFitNode, ctx, method="profile"), thesis(CurveFitNode, "curve_fit", method="thesis")]
+            make_node(CurveFitNode, ctx, method="profile"), thesis(CurveFitNode, "curve_fit", method="thesis"),
+            make_node(FusionNode, ctx), make_node(TrackerNode, ctx)]
 
 
 def recorded(bag):
@@ -64,7 +67,7 @@ def replay(bag, topics, with_rings_node):
             probe.create_subscription(cls, topic, lambda m, t=topic: got.__setitem__((t, stamp_to_ns(m.header.stamp)), m),
                                       1000)
         nodes = [probe] + estimator_nodes(ctx) + ([make_node(AoaRingsNode, ctx)] if with_rings_node else [])
-        assert spin_until(lambda: all(probe.count_publishers(t) for t in ESTIMATE_TOPICS[:8]), nodes)
+        assert spin_until(lambda: all(probe.count_publishers(t) for t in ESTIMATE_TOPICS), nodes)
         player = make_node(Player, ctx, bag=str(bag), topics=topics, fast=True, start_delay_s=0.5)
         nodes.append(player)
         assert spin_until(lambda: player.finished, nodes, timeout_s=300)

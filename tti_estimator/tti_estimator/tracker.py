@@ -3,8 +3,11 @@
 Subscribes the estimate and confidence of one estimator family (default fusion: the joint
 estimator) and /uv/window. Each window estimate updates the track of the intercept time
 (tti_core.tracker: fusing only disjoint windows, gating outliers, resetting on an AOA jump, a
-lost source or a source that stops closing); /tti/track/estimate and /tti/track/confidence
-go out at every /uv/window frame (100 Hz): TTI(t) = t_intercept - t from the latest track.
+lost source or a source that stops closing); /tti/track/estimate and /tti/track/confidence go
+out with every input estimate (the ring rate: reproducible on replay), or with
+publish_on_frames at every /uv/window frame (100 Hz): TTI(t) = t_intercept - t from the
+latest track. At 100 Hz a frame's output depends on whether the input estimate of the same
+instant arrived before it, so those outputs are not bit-reproducible between runs.
 
     ros2 run tti_estimator tracker --ros-args -p input:=fusion
 """
@@ -31,7 +34,7 @@ PARAMS = [
           low=0.0, high=180.0, low_open=True),
     Param("lost_after_s", 1.0, "no usable estimate for this long drops the track (a lost source)", "s",
           low=0.01, high=600.0),
-    Param("publish_on_frames", True, "publish at every /uv/window frame (true) or at every input estimate"),
+    Param("publish_on_frames", False, "publish at every /uv/window frame (100 Hz) instead of at every input estimate"),
 ]
 
 
