@@ -1,0 +1,94 @@
+"""Soak: the live pipeline across processes at 100 Hz (six 128 x 128 sensors) with every
+estimator and the recorder: no frame dropped anywhere, memory bounded.
+
+The full soak (10 minutes) is marked slow (`make test-all`); `make test` runs the same test
+for 20 s. Memory: each process's resident set, sampled every second, may grow by at most
+40 MB from the end of the warm-up (10 % of the run, at least 5 s) to the end: a leak of one
+frame per second (197 kB) over 10 minutes would exceed it.
+"""
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+
+from rostools import ros_context, spawn, stop  # noqa: E402
+from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
+
+pytestmark = pytest.mark.ros
+GROWTH_LIMIT_MB = 40.0
+
+
+def rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def soak(seconds: float, tmp_path):
+    frames = int(round(seconds * 100))
+    procs = {
+        "record": spawn("tti_bringup", "record", "-p", f"output:={tmp_path / 'soak'}"),
+        "param_match": spawn("tti_estimator", "param_match"),
+        "curve_fit": spawn("tti_estimator", "curve_fit"),
+        "fusion": spawn("tti_estimator", "fusion"),
+        "tracker": spawn("tti_estimator", "tracker"),
+        "aoa_rings": spawn("tti_estimator", "aoa_rings"),
+    }
+    windows, estimates = set(), {"param_match": 0, "curve_fit": 0, "fusion": 0}
+    samples = {name: [] for name in procs}
+    with ros_context() as ctx:
+        node = rclpy.create_node("soak_monitor", context=ctx)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        node.create_subscription(RingSums, "/uv/window", lambda m: windows.add(m.last_frame_index), 1000)
+        for family in estimates:
+            node.create_subscription(TtiEstimate, f"/tti/{family}/estimate",
+                                     lambda m, f=family: estimates.__setitem__(f, estimates[f] + 1), 100)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (node.count_subscribers("/uv/frame") >= 2 and
+                                                   node.count_publishers("/tti/fusion/estimate")):
+            executor.spin_once(timeout_sec=0.1)
+        # a slow, bright engagement keeps a source in view for the whole run
+        procs["uv_imager"] = spawn("tti_sensor_sim", "uv_imager", "-p", "intensity_mw_sr:=500.0",
+                                   "-p", "velocity_mps:=20.0", "-p", f"start_range_m:={20.0 * seconds + 600.0}",
+                                   "-p", "atmosphere:=1", "-p", f"duration_s:={seconds - 0.005}",
+                                   "-p", "wait_for_subscribers:=2", "-p", "start_delay_s:=1.0")
+        samples["uv_imager"] = []
+        next_sample = time.monotonic()
+        while procs["uv_imager"].poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() >= next_sample:
+                next_sample += 1.0
+                for name, proc in procs.items():
+                    if proc.poll() is None:
+                        samples[name].append((time.monotonic(), rss_mb(proc.pid)))
+        end = time.monotonic() + 5
+        while time.monotonic() < end and len(windows) < frames:
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
+        node.destroy_node()
+    codes = {name: stop(proc, signal.SIGINT)[0] for name, proc in procs.items()}
+    return frames, windows, estimates, samples, codes
+
+
+@pytest.mark.parametrize("seconds", [pytest.param(20.0, id="20s"), pytest.param(600.0, id="10min", marks=pytest.mark.slow)])
+def test_soak_no_drops_memory_bounded(seconds, tmp_path):
+    frames, windows, estimates, samples, codes = soak(seconds, tmp_path)
+    assert set(codes.values()) == {0}, codes
+    assert windows == set(range(frames)), f"{frames - len(windows)} of {frames} frames never reached /uv/window"
+    expected_estimates = (frames - 200) // 10
+    for family, count in estimates.items():
+        assert count >= expected_estimates - 2, f"{family}: {count} estimates, expected about {expected_estimates}"
+    warm_up_s = max(5.0, 0.1 * seconds)
+    for name, series in samples.items():
+        t0 = series[0][0]
+        warm = [mb for t, mb in series if t - t0 >= warm_up_s]
+        assert warm, name
+        assert max(warm) - warm[0] <= GROWTH_LIMIT_MB, f"{name}: resident set grew {max(warm) - warm[0]:.1f} MB"
