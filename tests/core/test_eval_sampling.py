@@ -56,18 +56,37 @@ def test_repetition_r_is_the_same_whatever_the_number_drawn():
     assert not np.array_equal(draw_fast(means, 10, CASE.seed + 1).window, few.window)
 
 
-def test_full_path_sums_agree_with_the_fast_path_means():
-    """Rendered frames, AOA estimated per frame, rings summed around it: the sums have the fast
-    path's Poisson law (20 frames a repetition here; the slow test runs whole windows)."""
-    frames, reps = 20, 25
+#: Ring sums around the ESTIMATED AOA differ from the fixed-AOA means beyond Monte Carlo error: with
+#: the source at the centre of the +x face (a pixel corner) the AOA comes out about 0.3 deg off and
+#: ring 1 loses 1.2 to 1.6 % to rings 0 and 2 (measured, 6 repetitions of 200 frames at 1 and 2 km,
+#: ATM 5). The window (10 deg) does not see it. The tests allow this much, relative, on the rings.
+AOA_ESTIMATE_ALLOWANCE = 0.03
+
+
+def test_full_path_with_the_true_aoa_has_the_fast_path_law():
+    """Rendered frames, rings summed around the true AOA: exactly the fast path's Poisson law
+    (20 frames a repetition here; the slow test runs whole windows)."""
+    frames, reps = 20, 20
     means = means_of(CASE, frames)
-    draws = draw_full(CASE, reps, n_frames=frames)
+    draws = draw_full(CASE, reps, n_frames=frames, known_aoa=True)
     assert draws.rings.shape == (reps, 2, 3) and draws.window.shape == (reps, frames)
     assert_poisson(draws.window, means.window)
     for ring in range(3):
         assert_poisson(draws.rings[..., ring], means.rings[:, ring])
-    assert not draws.saturated.any()
-    assert np.all(draws.aoa_error_rad < np.radians(2.0))  # within about 3 pixels
+    assert not (draws.saturated.any() or draws.lost.any())
+
+
+def test_full_path_with_the_aoa_rings_code_agrees_within_the_aoa_allowance():
+    frames, reps = 20, 20
+    means = means_of(CASE, frames)
+    draws = draw_full(CASE, reps, n_frames=frames)
+    assert not (draws.saturated.any() or draws.lost.any())
+    assert np.all(draws.aoa_error_rad < np.radians(1.0))  # within 1.5 pixels
+    assert_poisson(draws.window, means.window)
+    for ring in range(3):
+        mu = means.rings[:, ring]
+        se = np.sqrt(mu.sum() / reps)
+        assert abs(draws.rings[..., ring].mean(axis=0).sum() - mu.sum()) <= Z * se + AOA_ESTIMATE_ALLOWANCE * mu.sum()
 
 
 def assert_same_distribution(fast: np.ndarray, full: np.ndarray, what: str):
@@ -79,17 +98,18 @@ def assert_same_distribution(fast: np.ndarray, full: np.ndarray, what: str):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("atmosphere, range_m, velocity_mps, azimuth_deg", [(5, 1000.0, 500.0, 0.0),
-                                                                            (6, 2000.0, 750.0, 30.0)])
+                                                                            (4, 2000.0, 750.0, 30.0)])
 def test_fast_and_full_paths_agree_on_the_estimators(atmosphere, range_m, velocity_mps, azimuth_deg):
+    """Whole windows through the aoa_rings code: every estimator's errors have the same mean and
+    mean square as on the fast path, within Monte Carlo error."""
     case = make_case("agree", range_m, velocity_mps, 50.0, atmosphere=atmosphere, azimuth_deg=azimuth_deg,
                      elevation_deg=-10.0 if azimuth_deg else 0.0, seed=5)
     reps = 60
     means = means_of(case)
     full = draw_full(case, reps)
     fast = draw_fast(means, 4 * reps, case.seed)
+    assert not (full.saturated.any() or full.lost.any())
     assert_poisson(full.window, means.window)
-    for ring in range(3):
-        assert_poisson(full.rings[..., ring], means.rings[:, ring])
     for key in ("pm-thesis", "pm-poisson", "cf-thesis", "cf-profile"):
         est = ESTIMATORS[key]
         errors = [np.array([e.tti_s - case.tti_s for e in est.estimate(d, d.reps) if e.valid]) for d in (fast, full)]

@@ -28,11 +28,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from tti_core.estimate import Status, TtiEstimate, invalid
+
 from .cases import Case
 from .crlb import tti_bounds
 from .estimators import estimators
 from .metrics import case_metrics
-from .sampling import draw_fast, draw_full
+from .sampling import Draws, draw_fast, draw_full
 from .signals import StreamMeans, signal_model, stream_means
 
 CHUNK_CASES = 45
@@ -88,6 +90,7 @@ def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str
                 err.add_note(f"tti-eval: estimator {est.key} on case {case.case} (seed {case.seed}, path {path})")
                 raise
             result.seconds[est.key] = result.seconds.get(est.key, 0.0) + time.perf_counter() - start
+            estimates = as_the_nodes_publish(est.method, draws, estimates)
             result.calls[est.key] = result.calls.get(est.key, 0) + n
             row = {**case_fields, "estimator": est.key, "method": est.method, "stream": est.stream,
                    "path": path, **case_metrics(estimates, case.tti_s),
@@ -96,6 +99,20 @@ def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str
             row["rms_over_crlb"] = row["rms_s"] / row["crlb_s"]
             result.rows.append(row)
     return result
+
+
+def as_the_nodes_publish(method: str, draws: Draws, estimates: list[TtiEstimate]) -> list[TtiEstimate]:
+    """The estimates with those of saturated or lost repetitions (full path) replaced by what the
+    estimator nodes publish there: SATURATED, or nothing at all (a window reset), counted as
+    INSUFFICIENT_DATA."""
+    out = []
+    for i, e in enumerate(estimates):
+        if draws.saturated[i]:
+            e = invalid(method, Status.SATURATED, "saturated pixels in the window: counts biased low")
+        elif draws.lost[i]:
+            e = invalid(method, Status.INSUFFICIENT_DATA, "the aoa_rings code lost the source in this window")
+        out.append(e)
+    return out
 
 
 @dataclass

@@ -14,8 +14,14 @@ split); and C, D ~ Poisson per bin. Then z = (A, W - A + C, D): the joint law of
 their overlap included, from 260 draws a repetition.
 
 Full path: the imager renders each frame (6, N, N) with Poisson noise and saturation, and the
-rings code of the aoa_rings node estimates the AOA and sums rings and window around it, frame
-by frame; rings are summed over 10-frame bins.
+aoa_rings node's code (tti_core.ring_stream.RingIntegrator: the AOA on the sum of the last 10
+frames, rings and window summed around it) reduces it; ring sums are binned by 10 frames. The
+integrator is warmed up on the frames just before the window, as in a running stream. A
+repetition in which the source is not detected in some frame is `lost` (the estimator nodes
+reset their windows on such sums and publish nothing), and one with a saturated counted pixel is
+`saturated` (the nodes publish SATURATED); the runner records those estimates as the nodes would.
+With known_aoa the rings are centred on the true AOA instead (the fast path's assumption), which
+separates the effect of estimating the AOA from everything else.
 """
 from __future__ import annotations
 
@@ -25,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tti_core.engagement import Engagement
-from tti_core.rings import estimate_aoa
+from tti_core.ring_stream import RingIntegrator
 
 from .cases import Case
 from .signals import FRAMES_PER_BIN, N_FRAMES, StreamMeans, frame_end_stamps_s, shared_imager, signal_model
@@ -33,6 +39,10 @@ from .signals import FRAMES_PER_BIN, N_FRAMES, StreamMeans, frame_end_stamps_s, 
 #: Streams of a case's seed: fast-path window frames, ring-0 split, ring-1 outer part, ring 2;
 #: the full path keys one generator per repetition.
 FAST_WINDOW, FAST_SPLIT, FAST_RING1, FAST_RING2, FULL_IMAGES = range(5)
+#: The aoa_rings node's default: the AOA on the sum of the last 10 frames (tti_core.ring_stream).
+AOA_FRAMES = 10
+#: Frame index of a window's first frame: a multiple of the bin length, so bins align as in the node.
+FIRST_FRAME_INDEX = 1000
 #: Relative float tolerance of the nesting of the means (ring 0 <= window <= rings 0 + 1).
 NESTING_TOLERANCE = 1e-9
 
@@ -40,13 +50,15 @@ NESTING_TOLERANCE = 1e-9
 @dataclass(frozen=True)
 class Draws:
     """Repetitions of both streams: rings (reps, n_bins, 3) and window (reps, n_frames) counts,
-    the window's frame end stamps t_s (last = 0), and per repetition whether any counted pixel
-    saturated (full path only) and the largest AOA error of its frames (rad; NaN on the fast path)."""
+    the window's frame end stamps t_s (last = 0), and per repetition (full path only) whether any
+    counted pixel saturated, whether the source was lost in some frame, and the largest AOA error
+    of its frames (rad; NaN on the fast path)."""
 
     rings: np.ndarray
     window: np.ndarray
     t_s: np.ndarray
     saturated: np.ndarray
+    lost: np.ndarray
     aoa_error_rad: np.ndarray
 
     @property
@@ -81,28 +93,41 @@ def draw_fast(means: StreamMeans, reps: int, seed: int) -> Draws:
     ring1 = w_bin - ring0 + _generator(seed, FAST_RING1).poisson(c, size=(reps, n_bins))
     ring2 = _generator(seed, FAST_RING2).poisson(d, size=(reps, n_bins))
     return Draws(rings=np.stack([ring0, ring1, ring2], axis=-1), window=window, t_s=frame_end_stamps_s(w.size),
-                 saturated=np.zeros(reps, dtype=bool), aoa_error_rad=np.full(reps, np.nan))
+                 saturated=np.zeros(reps, dtype=bool), lost=np.zeros(reps, dtype=bool),
+                 aoa_error_rad=np.full(reps, np.nan))
 
 
-def draw_full(case: Case, reps: int, n_frames: int = N_FRAMES, frames_per_bin: int = FRAMES_PER_BIN) -> Draws:
+def draw_full(case: Case, reps: int, n_frames: int = N_FRAMES, frames_per_bin: int = FRAMES_PER_BIN,
+              known_aoa: bool = False) -> Draws:
     """reps repetitions rendered as images and reduced by the aoa_rings code (see the module docstring)."""
     model = signal_model(case.make_atmosphere(), case.azimuth_deg, case.elevation_deg)
     imager = shared_imager()
     engagement = Engagement(case.intensity_mw_sr, case.velocity_mps, case.range_m, math.radians(case.azimuth_deg),
                             math.radians(case.elevation_deg), case.make_atmosphere())
-    ends = frame_end_stamps_s(n_frames, imager.frame_period_s)
+    warm = AOA_FRAMES - 1
+    ends = frame_end_stamps_s(n_frames + warm, imager.frame_period_s)
     rings = np.empty((reps, n_frames, model.n_rings), dtype=np.int64)
     window = np.empty((reps, n_frames), dtype=np.int64)
-    saturated = np.zeros(reps, dtype=bool)
-    aoa_error = np.zeros(reps)
+    saturated, lost = np.zeros(reps, dtype=bool), np.zeros(reps, dtype=bool)
+    aoa_error = np.full(reps, np.nan) if known_aoa else np.zeros(reps)
     for rep in range(reps):
         rng = _generator(case.seed, FULL_IMAGES, rep)
-        for f, end_s in enumerate(ends):
-            frame = imager.noisy_frame(engagement, end_s, rng)
-            aoa = estimate_aoa(frame.counts)
-            sums = model.geometry.ring_sums(frame.counts, aoa.unit, imager.full_scale)
-            rings[rep, f], window[rep, f] = sums.sums, sums.window_sum
+        integrator = RingIntegrator(model.geometry.radii_deg, model.geometry.window_radius_deg, frames_per_bin,
+                                    AOA_FRAMES)
+        for f, end_s in enumerate(ends[warm if known_aoa else 0:], start=warm if known_aoa else 0):
+            counts = imager.noisy_frame(engagement, end_s, rng).counts
+            if known_aoa:
+                sums, detected, unit = model.geometry.ring_sums(counts, model.aoa_unit, imager.full_scale), True, None
+            else:
+                found = integrator.add(FIRST_FRAME_INDEX + f - warm, round(end_s * 1e9), counts, imager.full_scale)
+                sums, detected, unit = found.sums, found.aoa.detected, found.aoa.unit
+            if f < warm:
+                continue
+            k = f - warm
+            rings[rep, k], window[rep, k] = sums.sums, sums.window_sum
             saturated[rep] |= sums.saturated
-            aoa_error[rep] = max(aoa_error[rep], math.acos(min(1.0, float(aoa.unit @ model.aoa_unit))))
+            lost[rep] |= not detected
+            if unit is not None:
+                aoa_error[rep] = max(aoa_error[rep], math.acos(min(1.0, float(unit @ model.aoa_unit))))
     binned = rings.reshape(reps, n_frames // frames_per_bin, frames_per_bin, model.n_rings).sum(axis=2)
-    return Draws(rings=binned, window=window, t_s=ends, saturated=saturated, aoa_error_rad=aoa_error)
+    return Draws(rings=binned, window=window, t_s=ends[warm:], saturated=saturated, lost=lost, aoa_error_rad=aoa_error)
