@@ -7,6 +7,7 @@ both decoding from the schemas embedded in the bag only.
 import array
 import math
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -119,15 +120,35 @@ def test_every_message_stamp_and_field_reads_back(recorded, reader):
 
 
 def test_metadata_is_rosbag2_jazzy_mcap(recorded):
+    """Every field rosbag2 (Jazzy) decodes from a version 9 metadata.yaml, with its type.
+
+    The field list follows rosbag2_storage/yaml.hpp (ros2/rosbag2) and a metadata.yaml written
+    by `ros2 bag record` on Jazzy (offered_qos_profiles a list, custom_data ~, ros_distro jazzy);
+    the type hashes must be the RIHS01 that rosidl generated for the installed interfaces.
+    """
+    import json
+    from ament_index_python.packages import get_package_share_directory
     path, _ = recorded
     info = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert info["version"] == 9 and info["storage_identifier"] == "mcap" and info["ros_distro"] == "jazzy"
+    assert isinstance(info["duration"]["nanoseconds"], int)
+    assert isinstance(info["starting_time"]["nanoseconds_since_epoch"], int)
+    assert info["message_count"] == sum(t["message_count"] for t in info["topics_with_message_count"])
+    assert info["custom_data"] in (None, {})
+    assert info["compression_format"] == "" and info["compression_mode"] == ""  # MCAP compresses chunks itself
+    assert [f["path"] for f in info["files"]] == info["relative_file_paths"]
+    assert all(set(f) == {"path", "starting_time", "duration", "message_count"} for f in info["files"])
     topics = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
-    for topic in TOPICS.values():
+    share = Path(get_package_share_directory("tti_msgs")) / "msg"
+    for type_name, topic in TOPICS.items():
         meta = topics[topic]["topic_metadata"]
-        assert topics[topic]["message_count"] == N_EACH
-        assert meta["serialization_format"] == "cdr" and meta["type_description_hash"].startswith("RIHS01_")
-        assert isinstance(meta["offered_qos_profiles"], list) and meta["offered_qos_profiles"][0]["reliability"] == "reliable"
+        assert topics[topic]["message_count"] == N_EACH and meta["type"] == f"tti_msgs/msg/{type_name}"
+        rosidl_hash = json.loads((share / f"{type_name}.json").read_text())["type_hashes"][0]["hash_string"]
+        assert meta["serialization_format"] == "cdr" and meta["type_description_hash"] == rosidl_hash
+        (qos,) = meta["offered_qos_profiles"]
+        assert set(qos) == {"history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
+                            "liveliness_lease_duration", "avoid_ros_namespace_conventions"}
+        assert qos["reliability"] == "reliable" and qos["history"] == "keep_last"
     assert (path / info["relative_file_paths"][0]).is_file()
 
 
