@@ -185,6 +185,19 @@ def test_echo_prints_a_live_message_of_each_type(type_name):
     assert docs[0] == plain(msg)
 
 
+def wait_until_file_settles(path, quiet_s=1.0, timeout_s=30.0):
+    """Wait until path has not grown for quiet_s (or timeout_s passes)."""
+    import time
+    deadline, size, since = time.monotonic() + timeout_s, -1, time.monotonic()
+    while time.monotonic() < deadline:
+        now_size = path.stat().st_size
+        if now_size != size:
+            size, since = now_size, time.monotonic()
+        elif time.monotonic() - since >= quiet_s:
+            return
+        time.sleep(0.05)
+
+
 def test_sigkill_leaves_completed_chunks_that_recover(tmp_path):
     """128 x 128 frames fill a 1 MB chunk every five: kill the recorder after 40, keep all but the last chunk."""
     from tti_core.bagio import recover_bag, salvage_messages
@@ -199,8 +212,8 @@ def test_sigkill_leaves_completed_chunks_that_recover(tmp_path):
         for msg in frames:
             pub.publish(msg)
         pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
-        spin_until(lambda: False, [node], timeout_s=1.0)  # let the recorder write what it got
         node.destroy_node()
+    wait_until_file_settles(next(path.glob("*.mcap")))  # the recorder has written what it got
     proc.kill()
     proc.communicate()
     assert not (path / "metadata.yaml").exists()

@@ -26,6 +26,8 @@ from rclpy.signals import SignalHandlerOptions
 from tti_ros.parameters import ParameterError
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: After a stop, keep taking queued messages this long before the nodes are destroyed.
+SHUTDOWN_DRAIN_S = 0.3
 
 
 def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: float = 0.0) -> None:
@@ -42,6 +44,10 @@ def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: f
         if drain_until is not None and time.monotonic() >= drain_until:
             break
         executor.spin_once(timeout_sec=0.05 if drain_until else 0.1)
+    # take what already arrived (a recorder writes messages acknowledged before the signal)
+    end = time.monotonic() + SHUTDOWN_DRAIN_S
+    while rclpy.ok() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.01)
 
 
 def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None = None, drain_s: float = 0.0) -> int:
