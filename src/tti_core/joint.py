@@ -9,9 +9,9 @@ A, B, C, D are independent Poisson (A given A + B is binomial: the sampler's law
 C means the streams do not describe the same pixels: STREAM_FAULT, rings alone.
 
 Within-bin timing. The window's 100 Hz frames also say how its counts fall inside each 10 Hz
-bin. That multinomial term is dropped: its Fisher information on TTI is about
-(bin / window)^2 = 1/400 of the between-bin information for a smooth growth; the bound
-computed with and without it (bench/bench_joint_tracker.py) differs by less than 1 %.
+bin. That multinomial term is dropped: for a smooth growth its Fisher information on TTI is of
+order (bin / window)^2 = 1/400 of the between-bin information; the bound without it is 0.1 to
+0.2 % above the bound with it on the thesis cells (bench/bench_joint_tracker.py).
 
 Likelihood. The means are J h_i(atm, T, v) with h from the time-warped annulus tables. With the
 scale prior 1/J the intensity integrates out exactly, leaving the multinomial log-likelihood
@@ -25,11 +25,9 @@ the off-grid campaign measures what a continuous atmosphere between the presets 
 
 Prior and posterior. Uniform in (range at the window's end, velocity) over the canonical box
 [100, 4500] m x [200, 1100] m/s (as param_match/poisson), i.e. density T v^2 in (ln T, ln v), the
-coordinates of the quadrature: in them the posterior's ridge (TTI well known, velocity less so)
-is axis-aligned. A coarse lattice is scored by one GEMV against precomputed log p; then, while
-the lattice does not resolve the posterior (a step above sd / RESOLVE), it is refined by powers
-of two inside the boxes of the atmospheres that carry mass, with templates computed exactly.
-Each lattice point stands for its cell, uniform in ln T: the TTI posterior mean, standard error,
+coordinates of the quadrature (joint_posterior.py): a coarse lattice scored by one GEMV, then
+Newton-placed local lattices scored exactly where it does not resolve the posterior. Each
+lattice point stands for its cell, uniform in ln T: the TTI posterior mean, standard error,
 90 % equal-tailed interval and confidence P(|TTI - tti_s| <= 0.2 tti_s) (POSTERIOR_20PCT)
 follow from that piecewise density exactly.
 """

@@ -113,19 +113,28 @@ def tables_from_models(models, labels: Sequence[int]) -> AnnulusTables:
     return AnnulusTables(lambda k, r: models[k].ring_rates(r), labels)
 
 
-@lru_cache(maxsize=4)
-def preset_tables(azimuth_deg: float = 0.0, elevation_deg: float = 0.0, n_pixels: int = 128) -> AnnulusTables:
-    """The annulus tables of the 27 thesis atmospheres (table 3.1) seen at one AOA (cached; ~2.5 s)."""
-    from .atmosphere import N_PRESETS, preset
+@lru_cache(maxsize=8)
+def atmosphere_tables(atmospheres: tuple, azimuth_deg: float = 0.0, elevation_deg: float = 0.0,
+                      labels: tuple | None = None, n_pixels: int = 128) -> AnnulusTables:
+    """The annulus tables of atmospheres (Atmosphere objects) seen at one AOA (deg), cached;
+    labels default to 1, 2, ... (about 0.1 s an atmosphere)."""
     from .imager import Imager
     from .signal_model import SignalModel
 
     check_int("n_pixels", n_pixels, 8, 4096)
     imager = Imager(n_pixels=n_pixels, frame_period_s=0.01)
     az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
-    models = [SignalModel(preset(n), az, el, ring_radii_deg=ANNULUS_RADII_DEG, imager=imager, n_pixels=n_pixels)
-              for n in range(1, N_PRESETS + 1)]
-    return tables_from_models(models, range(1, N_PRESETS + 1))
+    models = [SignalModel(a, az, el, ring_radii_deg=ANNULUS_RADII_DEG, imager=imager, n_pixels=n_pixels)
+              for a in atmospheres]
+    return tables_from_models(models, labels or range(1, len(atmospheres) + 1))
+
+
+def preset_tables(azimuth_deg: float = 0.0, elevation_deg: float = 0.0) -> AnnulusTables:
+    """The annulus tables of the 27 thesis atmospheres (table 3.1), labelled by their numbers."""
+    from .atmosphere import N_PRESETS, preset
+
+    numbers = tuple(range(1, N_PRESETS + 1))
+    return atmosphere_tables(tuple(preset(n) for n in numbers), azimuth_deg, elevation_deg, numbers)
 
 
 #: Cells per bin of each data mode, as sums of the annuli A, B, C, D (rows).

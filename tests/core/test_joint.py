@@ -37,19 +37,33 @@ def test_noiseless_windows_give_the_true_tti_inside_the_interval(model, atm, v, 
     assert est.fit_cost < 1.0  # noiseless: the deviance of the true template is ~0
 
 
-def test_ninety_percent_intervals_cover_and_errors_match_the_reported_sd(model):
-    """ATM 5, 500 m/s, 1000 m, 50 mW/sr, 200 seeded windows: coverage within the 99.9 % binomial
-    band of 0.9; mean of (error / sd)^2 within the 99.9 % chi-square band of 1."""
-    n = 200
-    m = means(5, 500.0, 1000.0, 50.0)
-    draws = draw_fast(m, n, seed=11)
-    est = [estimate_joint(draws.rings[k], draws.window[k], model) for k in range(n)]
-    tti = 2.0
-    hits = sum(e.interval_lower_s <= tti <= e.interval_upper_s for e in est)
-    low, high = stats.binom.interval(0.999, n, 0.9)
+def check_calibration(model, cells, n, seed):
+    """Pooled over the cells' seeded windows: 90 % coverage within the 99.9 % binomial band of 0.9,
+    mean (error / sd)^2 within the 99.9 % chi-square band of 1."""
+    hits, z2 = 0, []
+    for atm, v, r, j in cells:
+        draws = draw_fast(means(atm, v, r, j), n, seed=seed)
+        for k in range(n):
+            e = estimate_joint(draws.rings[k], draws.window[k], model)
+            hits += e.interval_lower_s <= r / v <= e.interval_upper_s
+            z2.append(((e.tti_s - r / v) / e.standard_error_s) ** 2)
+    total = n * len(cells)
+    low, high = stats.binom.interval(0.999, total, 0.9)
     assert low <= hits <= high
-    z2 = np.array([((e.tti_s - tti) / e.standard_error_s) ** 2 for e in est])
-    assert stats.chi2.ppf(0.0005, n) / n <= z2.mean() <= stats.chi2.ppf(0.9995, n) / n
+    assert stats.chi2.ppf(0.0005, total) / total <= np.mean(z2) <= stats.chi2.ppf(0.9995, total) / total
+
+
+def test_ninety_percent_intervals_cover_and_errors_match_the_reported_sd(model):
+    """ATM 5, 500 m/s, 1000 m, 50 mW/sr: 200 seeded windows."""
+    check_calibration(model, [(5, 500.0, 1000.0, 50.0)], 200, seed=11)
+
+
+@pytest.mark.slow
+def test_calibration_on_the_thesis_cells_of_three_atmospheres(model):
+    """The 8 thesis cells (DESIGN 8) in ATM 5, 6 and 22, 100 windows each (2,400 in all)."""
+    from tti_core.evaluation.cases import THESIS_CELLS
+
+    check_calibration(model, [(a, v, r, 50.0) for a in (5, 6, 22) for v, r in THESIS_CELLS], 100, seed=12)
 
 
 def test_consistent_streams_split_into_the_four_annuli():
