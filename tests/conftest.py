@@ -6,6 +6,10 @@ cross-talk). The domain id stays reserved (domain_coordinator holds a port) unti
 session ends. Pure tti_core tests run without ROS installed.
 """
 import os
+import random
+import sys
+
+import pytest
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
@@ -18,8 +22,21 @@ def pytest_configure(config):
         import domain_coordinator
     except ImportError:  # tti_core alone, without the ROS wheels
         return
-    _reservation = domain_coordinator.domain_id()
+    # start the search at a random id: a stray process of an earlier run, if any, sits on a
+    # low id, and the next run must not join it
+    start = random.SystemRandom().randrange(100)
+    ids = iter((start + i) % 100 + 1 for i in range(100))
+    _reservation = domain_coordinator.domain_id(selector=lambda: next(ids))
     os.environ["ROS_DOMAIN_ID"] = str(_reservation.__enter__())
+
+
+@pytest.fixture(autouse=True)
+def _no_stray_processes():
+    """Whatever a test spawned is stopped when it ends, pass or fail."""
+    yield
+    rostools = sys.modules.get("rostools")
+    if rostools is not None:
+        rostools.reap_spawned()
 
 
 def pytest_unconfigure(config):

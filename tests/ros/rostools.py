@@ -19,6 +19,10 @@ from rclpy.executors import SingleThreadedExecutor
 
 TIMEOUT_S = 15.0
 
+#: Every process spawn() started; tests/conftest.py kills any still running after each test, so
+#: a failing test never leaves nodes talking on the next test's domain.
+SPAWNED: list[subprocess.Popen] = []
+
 
 def executable(package: str, name: str) -> Path:
     """Where `ros2 run package name` finds the executable."""
@@ -30,8 +34,23 @@ def spawn(package: str, name: str, *ros_args: str, args: tuple = (), **popen) ->
     cmd = [str(executable(package, name)), *args]
     if ros_args:
         cmd += ["--ros-args", *ros_args]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(os.environ), **popen)
+    SPAWNED.append(proc)
+    return proc
+
+
+def reap_spawned() -> None:
+    """Stop (SIGINT, then SIGKILL) every spawned process that is still running."""
+    while SPAWNED:
+        proc = SPAWNED.pop()
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.communicate(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
 
 
 def stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout_s: float = TIMEOUT_S) -> tuple[int, str, str]:

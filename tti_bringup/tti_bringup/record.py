@@ -75,6 +75,8 @@ class Recorder(Node):
                 self.diag.problem("unknown_type", f"not recording {topic}: {err}")
                 continue
             qos = self._subscription_qos(topic)
+            if qos is None:
+                continue  # the topic's publishers are not fully discovered yet: next round
             self.bag.add_topic(topic, types[0], [qos_entry(qos.reliability == ReliabilityPolicy.RELIABLE,
                                                            qos.depth)])
             self._subs[topic] = self.create_subscription(
@@ -82,11 +84,14 @@ class Recorder(Node):
             self.get_logger().info(f"recording {topic} [{types[0]}]")
         self.diag.values["topics"] = str(len(self._subs))
 
-    def _subscription_qos(self, topic: str) -> QoSProfile:
-        """Reliable if every publisher offers it (else best effort), like rosbag2's adaptive QoS."""
+    def _subscription_qos(self, topic: str) -> QoSProfile | None:
+        """Reliable if every publisher offers it (else best effort), like rosbag2's adaptive QoS;
+        None while the topic is named in the graph but its publishers' QoS is not known yet."""
         pubs = self.get_publishers_info_by_topic(topic)
-        reliable = bool(pubs) and all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
-        transient = bool(pubs) and all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
+        if not pubs:
+            return None
+        reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
+        transient = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
         return QoSProfile(depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
