@@ -2,9 +2,11 @@
 
 The scattered glow is tabulated as flux per psi annulus around the line of sight; the footprint
 holds, for every annulus, the share of its flux that falls in each pixel (a sparse matrix whose
-columns sum to 1, so the imager conserves the tabulated flux). Near the AOA (psi < a few pixel
-pitches) annuli are cut into polar cells that are mapped to pixels; farther out, pixels are
-supersampled (more finely where annuli are narrow). The direct beam is spread by the optics and
+columns sum to 1, so the imager conserves the tabulated flux). Within the annuli the radiance is
+taken as piecewise linear in log psi between annulus centres (hat functions), so pixel images
+show no steps at annulus edges. Near the AOA (psi < a few pixel pitches) annuli are cut into polar
+cells that are mapped to pixels; farther out, pixels are supersampled (more finely where annuli
+are narrow). The direct beam is spread by the optics and
 crosstalk PSF, a Gaussian in angle, integrated over supersampled pixels on whichever sensors it
 touches.
 """
@@ -15,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from .mc_transport import annulus_solid_angles
 from .sensor import SensorArray, face_directions, rectangle_solid_angle
 
 POLAR_RADIUS_PITCHES = 4.0
@@ -50,9 +53,9 @@ def _angle_from(aoa_unit: np.ndarray, directions: np.ndarray) -> np.ndarray:
 
 
 def _polar_cells(sensor: SensorArray, aoa_unit, psi_edges, n_polar: int):
-    """(pixel, annulus, solid angle) of polar cells for the first n_polar annuli."""
+    """(pixel, psi, solid angle) of polar cells covering the first n_polar annuli."""
     e1, e2 = _basis(aoa_unit)
-    pixels, annuli, omegas = [], [], []
+    pixels, angles, omegas = [], [], []
     for k in range(n_polar):
         radial = np.linspace(psi_edges[k], psi_edges[k + 1], POLAR_RADIAL_CELLS + 1)
         n_phi = max(32, int(np.ceil(2 * np.pi * psi_edges[k + 1] / (POLAR_CELL_PITCH_FRACTION * sensor.pitch_rad))))
@@ -62,9 +65,9 @@ def _polar_cells(sensor: SensorArray, aoa_unit, psi_edges, n_polar: int):
         ring = np.cos(phi)[None, :, None] * e1 + np.sin(phi)[None, :, None] * e2
         d = (np.cos(psi)[:, None, None] * aoa_unit + np.sin(psi)[:, None, None] * ring).reshape(-1, 3)
         pixels.append(sensor.flat_index(d))
-        annuli.append(np.full(d.shape[0], k))
+        angles.append(np.repeat(psi, n_phi))
         omegas.append(omega)
-    return np.concatenate(pixels), np.concatenate(annuli), np.concatenate(omegas)
+    return np.concatenate(pixels), np.concatenate(angles), np.concatenate(omegas)
 
 
 def _supersample(sensor: SensorArray, flat_pixels: np.ndarray, n_sub: int):
@@ -83,18 +86,26 @@ def _supersample(sensor: SensorArray, flat_pixels: np.ndarray, n_sub: int):
     return face_directions(face[:, None], u, v), omega.reshape(flat_pixels.size, -1)
 
 
+def _hat_weights(psi: np.ndarray, psi_edges: np.ndarray):
+    """(lower annulus, upper annulus, upper weight): linear interpolation in log psi between the
+    annulus centres (the first annulus [0, psi_1) is centred at psi_1 / step)."""
+    step = psi_edges[2] / psi_edges[1]
+    log_first_centre = np.log(psi_edges[1]) - 0.5 * np.log(step)  # centres: edges[1] step^(k - 1/2)
+    position = (np.log(np.maximum(psi, 1e-300)) - log_first_centre) / np.log(step)
+    lower = np.clip(np.floor(position).astype(np.intp), 0, psi_edges.size - 3)
+    return lower, lower + 1, np.clip(position - lower, 0.0, 1.0)
+
+
 def scatter_shares(sensor: SensorArray, aoa_unit: np.ndarray, psi_edges_rad: np.ndarray) -> sparse.csr_matrix:
     """(pixels, annuli) share of each psi annulus's flux in each pixel; columns sum to 1."""
     n_annuli = psi_edges_rad.size - 1
     n_polar = int(np.searchsorted(psi_edges_rad, POLAR_RADIUS_PITCHES * sensor.pitch_rad))
     polar_edge = psi_edges_rad[n_polar]
-    pixels, annuli, omegas = _polar_cells(sensor, aoa_unit, psi_edges_rad, n_polar)
-    rows, cols, vals = [pixels], [annuli], [omegas]
+    pixels, angles, omegas = _polar_cells(sensor, aoa_unit, psi_edges_rad, n_polar)
+    rows, psis, vals = [pixels], [angles], [omegas]
     centre_psi = _angle_from(aoa_unit, sensor.flat_unit_vectors)
-    ratio = psi_edges_rad[2] / psi_edges_rad[1]
-    width = np.maximum(centre_psi, polar_edge) * (ratio - 1.0)
+    width = np.maximum(centre_psi, polar_edge) * (psi_edges_rad[2] / psi_edges_rad[1] - 1.0)
     n_sub = np.clip(np.ceil(SAMPLES_PER_ANNULUS_WIDTH * sensor.pitch_rad / width), 2, 16).astype(int)
-    log_start, log_step = np.log(psi_edges_rad[1]), np.log(ratio)
     for level in np.unique(n_sub):
         chosen = np.flatnonzero(n_sub == level)
         for start in range(0, chosen.size, 4096):
@@ -102,11 +113,15 @@ def scatter_shares(sensor: SensorArray, aoa_unit: np.ndarray, psi_edges_rad: np.
             directions, omega = _supersample(sensor, block, int(level))
             psi = _angle_from(aoa_unit, directions)
             keep = psi >= polar_edge
-            k = np.clip(np.floor((np.log(np.maximum(psi, 1e-300)) - log_start) / log_step).astype(int) + 1, 0, n_annuli - 1)
             rows.append(np.broadcast_to(block[:, None], psi.shape)[keep])
-            cols.append(k[keep])
+            psis.append(psi[keep])
             vals.append(omega[keep])
-    matrix = sparse.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+    row, psi, omega = np.concatenate(rows), np.concatenate(psis), np.concatenate(vals)
+    lower, upper, w = _hat_weights(psi, psi_edges_rad)
+    annulus_omega = annulus_solid_angles(psi_edges_rad)  # flux / solid angle = the annulus radiance
+    matrix = sparse.coo_matrix((np.concatenate([omega * (1 - w) / annulus_omega[lower],
+                                                omega * w / annulus_omega[upper]]),
+                                (np.concatenate([row, row]), np.concatenate([lower, upper]))),
                                shape=(sensor.flat_unit_vectors.shape[0], n_annuli)).tocsc()
     totals = np.asarray(matrix.sum(axis=0)).ravel()
     matrix = matrix @ sparse.diags(1.0 / np.where(totals > 0, totals, 1.0))
