@@ -275,10 +275,12 @@ class ScatterTable:
             bad = r[~(np.isfinite(r) & (r > 0) & (r <= self.max_range_m * (1 + 1e-12)))].flat[0]
             raise ValueError(f"range_m = {bad:g} is out of range: accepted 0 < range_m <= "
                              f"{self.max_range_m:g} m for this atmosphere's scattering table")
-        log_nodes = np.log(self.range_m)
-        hi = np.clip(np.searchsorted(log_nodes, np.log(r)), 1, self.range_m.size - 1)
-        lo = hi - 1
-        w = (np.log(r) - log_nodes[lo]) / (log_nodes[hi] - log_nodes[lo])
+        log_first = np.log(self.range_m[0])
+        log_step = np.log(self.range_m[1]) - log_first  # the nodes are log-spaced
+        position = (np.log(r) - log_first) / log_step
+        lo = np.clip(np.floor(position).astype(np.intp), 0, self.range_m.size - 2)
+        hi = lo + 1
+        w = np.clip(position - lo, 0.0, 1.0)
         below = r < self.range_m[0]
         lo = np.where(below, 0, lo)
         hi = np.where(below, 0, hi)

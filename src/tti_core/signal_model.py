@@ -56,16 +56,37 @@ class SignalModel:
     def n_rings(self) -> int:
         return self.geometry.n_rings
 
-    def _rates(self, range_m) -> np.ndarray:
-        """Counts/s per mW/sr of every region (rings, then window) at range_m: shape + (regions,)."""
+    def _rates(self, range_m, direct_irradiance=None) -> np.ndarray:
+        """Counts/s per mW/sr of every region (rings, then window) at range_m: shape + (regions,).
+
+        direct_irradiance, if given, is table.direct_irradiance(range_m) computed by the caller.
+        """
         r = np.asarray(range_m, dtype=float)
         flat = r.reshape(-1)
+        direct = None if direct_irradiance is None else np.asarray(direct_irradiance).reshape(-1)
         out = np.empty((flat.size, self._direct_share.size))
         for start in range(0, flat.size, CHUNK):
             part = flat[start:start + CHUNK]
             ratio = self.table.interpolate(self._ratio_nodes, part)
-            out[start:start + CHUNK] = self.table.direct_irradiance(part)[:, None] * (ratio + self._direct_share)
+            e = self.table.direct_irradiance(part) if direct is None else direct[start:start + CHUNK]
+            out[start:start + CHUNK] = e[:, None] * (ratio + self._direct_share)
         return (self._scale * out).reshape(r.shape + (self._direct_share.size,))
+
+    def _direct_at(self, range_end_m: np.ndarray, velocity_mps: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """table.direct_irradiance at r = range_end - v t for rows (range_end, v) and times (...).
+
+        exp(-k (R - v t)) = exp(-k R) exp(k v t) per spectral bin: one small exponential table per
+        distinct velocity and a matrix product, instead of an exponential per range and bin.
+        """
+        k, w = self.table.extinction_per_m, self.table.normalised_weights
+        out = np.empty((range_end_m.size, times.size))
+        velocities, which = np.unique(velocity_mps, return_inverse=True)
+        for u, v in enumerate(velocities):
+            rows = np.flatnonzero(which == u)
+            along_time = np.exp(np.multiply.outer(v * times.reshape(-1), k))  # (times, bins)
+            out[rows] = (np.exp(-np.multiply.outer(range_end_m[rows], k)) * w) @ along_time.T
+        ranges = range_end_m[:, None] - velocity_mps[:, None] * times.reshape(-1)
+        return (out / (ranges * ranges)).reshape((range_end_m.size,) + times.shape)
 
     def ring_rates(self, range_m) -> np.ndarray:
         """Expected counts/s per mW/sr in each ring (instantaneous), shape range_m.shape + (n_rings,)."""
@@ -105,7 +126,8 @@ class SignalModel:
         for start in range(0, v_flat.size, rows):
             sl = slice(start, start + rows)
             ranges = r_flat[sl, None, None] - v_flat[sl, None, None] * times
-            out[sl] = np.einsum("cfnr,n->cfr", self._rates(ranges), weights)
+            direct = self._direct_at(r_flat[sl], v_flat[sl], times)
+            out[sl] = np.einsum("cfnr,n->cfr", self._rates(ranges, direct), weights)
         signal = out.reshape(lead + out.shape[1:]) * np.broadcast_to(j, lead)[..., None, None]
         return self.frame_period_s * (signal + self._background)
 
