@@ -233,6 +233,27 @@ def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[C
     return cells, atm.size + 9 * NEWTON_STEPS * starts.size + cells.atm.size + refined  # Newton points: at most
 
 
+def _marginal_cdf(w, x, hx) -> tuple[np.ndarray, np.ndarray]:
+    """Knots and CDF (linear between knots) of the mixture of uniforms on [x - hx/2, x + hx/2].
+
+    Cells of one width on one lattice (the coarse quadrature) sum into a histogram; others are
+    merged by sorting their ends and accumulating the piecewise-constant density.
+    """
+    step = hx[0]
+    index = np.rint((x - x.min()) / step)
+    if np.all(hx == step) and np.abs(x - x.min() - index * step).max() < 1e-6 * step:
+        mass = np.bincount(index.astype(np.int64), weights=w)
+        knots = x.min() - step / 2 + step * np.arange(mass.size + 1)
+        cdf = np.concatenate([[0.0], np.cumsum(mass)])
+    else:
+        knots = np.concatenate([x - hx / 2, x + hx / 2])
+        slope = np.concatenate([w / hx, -w / hx])
+        order = np.argsort(knots, kind="stable")
+        knots, density = knots[order], np.cumsum(slope[order])
+        cdf = np.concatenate([[0.0], np.cumsum(density[:-1] * np.diff(knots))])
+    return knots, cdf / cdf[-1]
+
+
 def tti_summary(cells: Cells, interval_level: float, band: float) -> tuple[float, float, float, float, float]:
     """Posterior mean and sd of TTI (s), the equal-tailed interval ends and P(|TTI - mean| <= band mean).
 
@@ -244,12 +265,7 @@ def tti_summary(cells: Cells, interval_level: float, band: float) -> tuple[float
     half = hx / 2
     mean = float(w @ (np.exp(x) * np.sinh(half) / half))
     second = float(w @ (np.exp(2 * x) * np.sinh(hx) / hx))
-    knots = np.concatenate([x - half, x + half])
-    slope = np.concatenate([w / hx, -w / hx])
-    order = np.argsort(knots, kind="stable")
-    knots, density = knots[order], np.cumsum(slope[order])
-    cdf = np.concatenate([[0.0], np.cumsum(density[:-1] * np.diff(knots))])
-    cdf /= cdf[-1]
+    knots, cdf = _marginal_cdf(w, x, hx)
     tail = (1 - interval_level) / 2
     lower, upper = np.exp(np.interp([tail, 1 - tail], cdf, knots))
     inside = np.interp(np.log([(1 - band) * mean, (1 + band) * mean]), knots, cdf)
