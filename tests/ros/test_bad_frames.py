@@ -61,7 +61,7 @@ def test_bad_frames_are_reported_once_and_the_stream_recovers():
             pub.publish(msg)
         expected_windows = len(stream) - 3  # the three malformed frames are skipped
         assert spin_until(lambda: len(got.window) == expected_windows, nodes, timeout_s=30)
-        spin_until(lambda: len(got.rings) >= 2, nodes, timeout_s=5)
+        spin_until(lambda: len(got.rings) >= 3, nodes, timeout_s=10)
         node.destroy_node()
         probe.destroy_node()
 
