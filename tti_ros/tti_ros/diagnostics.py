@@ -1,7 +1,8 @@
 """/diagnostics for every node (diagnostic_updater is not installable from the wheels).
 
 A `Diagnostics` keeps the node's current level and message plus named counters, publishes a
-diagnostic_msgs/DiagnosticArray once a second and at once when the level worsens, and logs
+diagnostic_msgs/DiagnosticArray once a second and at once when the level worsens or a new kind
+of problem appears, and logs
 each distinct problem once per `log_period_s` so a stream of bad messages gives one clear
 line, not a flood (DESIGN 9).
 """
@@ -51,7 +52,7 @@ class Diagnostics:
             log = self._node.get_logger().error if level >= ERROR else self._node.get_logger().warning
             repeats = self.counters[kind]
             log(f"{message}" + (f" ({repeats} so far)" if repeats > 1 else ""))
-        if worse:
+        if worse or self.counters[kind] == 1:  # a worse level, or a kind of problem not seen before
             self.publish()
 
     def publish(self) -> None:
