@@ -79,6 +79,12 @@ def test_delta_bin_reweighting_matches_exact_per_path_absorption(mixture_run):
                 assert approx[j, mask].sum() == pytest.approx(exact[j, mask].sum(), rel=0.005)
 
 
+#: The SAA replaces the HG lobe by the plane-normalised kernel b / (2 pi (b^2 + theta^2)^1.5),
+#: b = (1 - g) / sqrt(g); the true HG has (1 + g) / (2 g) times that amplitude at small angles
+#: (1.19 for g = 0.72), so the SAA radiance is low by that factor at every order.
+HG_SMALL_ANGLE_AMPLITUDE = (1 + 0.72) / (2 * 0.72)
+
+
 def check_small_angle(tau, n_packets, seed, tolerance):
     """Scattered flux in near-line-of-sight annuli against the SAA (all orders, pure HG g = 0.72)."""
     grid = small_grid([tau])
@@ -87,20 +93,19 @@ def check_small_angle(tau, n_packets, seed, tolerance):
     for lo, hi in [(0.5, 1.0), (1.0, 2.0), (2.0, 4.0), (4.0, 8.0)]:
         mask = (lower >= np.radians(lo) * 0.999) & (upper <= np.radians(hi) * 1.13)
         psi = np.geomspace(lower[mask][0], upper[mask][-1], 400)
-        saa = np.trapezoid(ss.small_angle_radiance(psi, tau, 0.72) * 2 * np.pi * np.sin(psi), psi)
+        saa = HG_SMALL_ANGLE_AMPLITUDE * np.trapezoid(ss.small_angle_radiance(psi, tau, 0.72) * 2 * np.pi * np.sin(psi), psi)
         value = run.flux()[0, mask].sum()
         err = mc.batch_stderr(run.flux_batches[:, 0, 0, mask].sum(axis=1))
         assert abs(value / saa - 1) < tolerance + 4 * err / saa, (lo, hi, value / saa)
 
 
 def test_small_angle_approximation_agrees_near_line_of_sight():
-    # notes 5.3: the SAA is within about 25 % for psi < 10 deg at tau_s = 1.5, closer at 0.5
-    check_small_angle(0.5, 40_000, seed=5, tolerance=0.2)
+    check_small_angle(0.5, 30_000, seed=5, tolerance=0.15)
 
 
 @pytest.mark.slow
 def test_small_angle_approximation_at_tau_one_and_a_half():
-    check_small_angle(1.5, 200_000, seed=6, tolerance=0.25)
+    check_small_angle(1.5, 200_000, seed=6, tolerance=0.15)
 
 
 def test_same_seed_same_tallies_and_different_seed_differs():
