@@ -51,3 +51,20 @@ def test_a_stalled_ring_stream_gives_window_alone_inputs_per_bin():
 def test_bad_settings_are_refused():
     with pytest.raises(ValueError, match="stall_s"):
         JointWindows(stall_s=0.0)
+
+
+def test_a_node_fed_message_by_message_estimates_what_the_window_arrays_give():
+    from tti_core.atmosphere import preset
+    from tti_core.evaluation.sampling import draw_fast
+    from tti_core.evaluation.signals import signal_model, stream_means
+    from tti_core.joint import estimate_joint
+
+    draws = draw_fast(stream_means(signal_model(preset(5)), 50.0, 500.0, 1500.0), 1, seed=4)
+    rings, window = draws.rings[0], draws.window[0]
+    pairing, got = JointWindows(), None
+    for f in range(200):
+        pairing.add_frame(1000 + f, (1000 + f + 1) * FRAME_NS, window[f])
+        if f % 10 == 9:
+            got = pairing.add_bin(1000 + f - 9, 1000 + f, (1000 + f + 1) * FRAME_NS, rings[f // 10])
+    assert got is not None and got.fault == ""
+    assert estimate_joint(got.rings, got.window).tti_s == estimate_joint(rings, window).tti_s
