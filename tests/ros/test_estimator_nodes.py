@@ -112,7 +112,7 @@ def test_a_gap_resets_the_window_and_bad_sums_are_reported():
     msgs.insert(3, bad)  # a malformed message early on: skipped, reported, window reset
     got, diag = run_node(ParamMatchNode, "/uv/rings", "param_match", msgs, expected_count=8, method="thesis")
     assert list(got) == [T0_NS + (b + 1) * 10**8 for b in range(32, 40)]
-    assert diag["bad_message"] == 1 and diag["window_reset"] >= 1
+    assert diag["bad_message_radii"] == 1 and diag["window_reset"] >= 1
 
 
 def both_streams(n_bins=24, seed=4, intensity=50.0, v=500.0, range_end=1200.0):

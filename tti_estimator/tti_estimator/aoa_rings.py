@@ -58,7 +58,7 @@ class AoaRingsNode(Node):
         try:
             counts = msg_to_frame(msg)
         except BadMessage as err:
-            self.diag.problem("bad_frame", f"skipped frame {msg.frame_index}: {err}")
+            self.diag.problem(f"bad_frame_{err.kind}", f"skipped frame {msg.frame_index}: {err}")
             return
         index, stamp_ns = int(msg.frame_index), stamp_to_ns(msg.header.stamp)
         if self._last is not None and (index <= self._last[0] or stamp_ns <= self._last[1]):

@@ -53,9 +53,9 @@ class FusionNode(Node):
         try:
             item = msg_to_ring_bin(msg)
             if len(item.sums) != n_rings:
-                raise BadMessage(f"{len(item.sums)} sums, expected {n_rings}")
+                raise BadMessage(f"{len(item.sums)} sums, expected {n_rings}", "rings")
         except BadMessage as err:
-            self.diag.problem("bad_message", f"skipped a malformed RingSums ({err})")
+            self.diag.problem(f"bad_message_{err.kind}", f"skipped a malformed RingSums ({err})")
             return
         if item.status != RingSums.STATUS_OK:
             return  # no source: the stream's own window resets on the gap this leaves

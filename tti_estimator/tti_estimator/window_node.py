@@ -68,10 +68,10 @@ class WindowEstimatorNode(Node, ABC):
         try:
             item = msg_to_ring_bin(msg)
             if len(item.sums) != self.n_rings:
-                raise BadMessage(f"{len(item.sums)} rings, expected {self.n_rings}")
+                raise BadMessage(f"{len(item.sums)} rings, expected {self.n_rings}", "rings")
         except BadMessage as err:
             self.window.clear()
-            self.diag.problem("bad_message", f"skipped a malformed RingSums ({err}); window reset")
+            self.diag.problem(f"bad_message_{err.kind}", f"skipped a malformed RingSums ({err}); window reset")
             return
         if item.status != RingSums.STATUS_OK:
             self.window.clear()

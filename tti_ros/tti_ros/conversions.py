@@ -25,7 +25,12 @@ MIN_PIXELS = 8
 
 
 class BadMessage(ValueError):
-    """An incoming message that cannot be used; str() is the one-line reason."""
+    """An incoming message that cannot be used; str() is the one-line reason, kind names the
+    problem (e.g. 'encoding'), so that each kind is counted and logged on its own."""
+
+    def __init__(self, reason: str, kind: str = "malformed"):
+        super().__init__(reason)
+        self.kind = kind
 
 
 def ns_to_stamp(ns: int) -> Time:
@@ -61,13 +66,15 @@ def frame_to_msg(counts: np.ndarray, stamp_ns: int, frame_index: int, integratio
 
 def _image_array(img: Image, k: int, n: int) -> np.ndarray:
     if img.encoding != "mono16":
-        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): encoding {img.encoding!r}, expected 'mono16'")
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): encoding {img.encoding!r}, expected 'mono16'", "encoding")
     if img.height != n or img.width != n:
-        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): {img.height}x{img.width} pixels, expected {n}x{n} like image 0")
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): {img.height}x{img.width} pixels, expected {n}x{n} like image 0",
+                         "size")
     if img.step != 2 * n:
-        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): step {img.step} bytes, expected {2 * n}")
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): step {img.step} bytes, expected {2 * n}", "step")
     if len(img.data) != 2 * n * n:
-        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): {len(img.data)} data bytes, expected {2 * n * n}")
+        raise BadMessage(f"image {k} ({SENSOR_FRAME_IDS[k]}): {len(img.data)} data bytes, expected {2 * n * n}",
+                         "data_length")
     dtype = ">u2" if img.is_bigendian else "<u2"
     return np.frombuffer(img.data, dtype=dtype).reshape(n, n)
 
@@ -76,9 +83,9 @@ def msg_to_frame(msg: UvFrame) -> np.ndarray:
     """Counts (6, N, N) uint16 from a UvFrame; BadMessage if any image is malformed."""
     n = int(msg.images[0].height)
     if n < MIN_PIXELS:
-        raise BadMessage(f"image 0: {n} pixels per side, at least {MIN_PIXELS} expected")
+        raise BadMessage(f"image 0: {n} pixels per side, at least {MIN_PIXELS} expected", "size")
     if not math.isfinite(msg.integration_time_s) or msg.integration_time_s <= 0:
-        raise BadMessage(f"integration_time_s = {msg.integration_time_s}, expected > 0")
+        raise BadMessage(f"integration_time_s = {msg.integration_time_s}, expected > 0", "integration_time")
     frames = np.empty((6, n, n), dtype=np.uint16)
     for k, img in enumerate(msg.images):
         frames[k] = _image_array(img, k, n)
@@ -122,12 +129,13 @@ def msg_to_ring_bin(msg: RingSums) -> RingBin:
     """RingBin from RingSums; BadMessage if the arrays disagree or values are not usable."""
     n = len(msg.sums)
     if n == 0:
-        raise BadMessage("ring sums: no rings")
+        raise BadMessage("ring sums: no rings", "rings")
     if not (len(msg.ring_inner_radius_deg) == len(msg.ring_outer_radius_deg) == n):
         raise BadMessage(f"ring sums: {n} sums but {len(msg.ring_inner_radius_deg)} inner and "
-                         f"{len(msg.ring_outer_radius_deg)} outer radii")
+                         f"{len(msg.ring_outer_radius_deg)} outer radii", "radii")
     if msg.frames_binned == 0 or not math.isfinite(msg.integration_time_s) or msg.integration_time_s <= 0:
-        raise BadMessage(f"ring sums: frames_binned {msg.frames_binned}, integration_time_s {msg.integration_time_s}")
+        raise BadMessage(f"ring sums: frames_binned {msg.frames_binned}, integration_time_s {msg.integration_time_s}",
+                         "binning")
     pixels = np.asarray(msg.pixels, dtype=np.int64) if len(msg.pixels) == n else np.zeros(n, dtype=np.int64)
     return RingBin(stamp_ns=stamp_to_ns(msg.header.stamp), first_frame_index=int(msg.first_frame_index),
                    last_frame_index=int(msg.last_frame_index), frames_binned=int(msg.frames_binned),
