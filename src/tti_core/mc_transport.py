@@ -155,20 +155,20 @@ def absorbed_flux(weight, weight_delta, tau, absorption_ratio):
     return np.exp(-a_tau * tau[:, None]) * excess_path_transform(weight, weight_delta, a)
 
 
-_EMISSION_MIX = (0.4, 0.3, 0.3)  # isotropic, polar angle uniform, polar angle log-uniform
+EMISSION_MIX = (0.4, 0.3, 0.3)  # isotropic, polar angle uniform, polar angle log-uniform
 
 
 def _emit(rng: np.random.Generator, n: int):
-    """Emission directions from the three-part mixture _EMISSION_MIX, and weights p/q."""
+    """Emission directions from the three-part mixture EMISSION_MIX, and weights p/q."""
     log_span = np.log(np.pi / EMISSION_THETA_MIN_RAD)
-    part = np.searchsorted(np.cumsum(_EMISSION_MIX), rng.random(n), side="right")
+    part = np.searchsorted(np.cumsum(EMISSION_MIX), rng.random(n), side="right")
     xi = rng.random(n)
     theta = np.select([part == 0, part == 1], [np.arccos(2.0 * xi - 1.0), np.pi * xi],
                       EMISSION_THETA_MIN_RAD * np.exp(log_span * xi))
     sin_t = np.maximum(np.sin(theta), 1e-300)
     phi = 2.0 * np.pi * rng.random(n)
     directions = np.stack([sin_t * np.cos(phi), sin_t * np.sin(phi), np.cos(theta)], axis=1)
-    iso, uniform, logarithmic = _EMISSION_MIX
+    iso, uniform, logarithmic = EMISSION_MIX
     q = (iso / (4.0 * np.pi) + uniform / (2.0 * np.pi**2 * sin_t)
          + np.where(theta >= EMISSION_THETA_MIN_RAD, logarithmic / (2.0 * np.pi * sin_t * theta * log_span), 0.0))
     return directions, 1.0 / (4.0 * np.pi * q)

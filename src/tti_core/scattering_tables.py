@@ -145,9 +145,9 @@ def generate_kernel(n_packets: int = DEFAULT_PACKETS, seed: int = DEFAULT_SEED, 
         "net_flux": np.array([n[0] for n in net], dtype=np.float32),
         "net_flux_stderr": np.array([n[1] for n in net], dtype=np.float32),
         "mc_settings": np.array(json.dumps({
-            "ball_fraction": mc.BALL_FRACTION, "roulette_distance": mc.ROULETTE_DISTANCE,
+            "ball_fraction": mc.BALL_FRACTION, "ball_max_mfp": mc.BALL_MAX_MFP, "roulette_distance": mc.ROULETTE_DISTANCE,
             "roulette_survival": mc.ROULETTE_SURVIVAL, "delta_cut": mc.DELTA_CUT,
-            "emission_mix": mc._EMISSION_MIX, "emission_theta_min_rad": mc.EMISSION_THETA_MIN_RAD})),
+            "emission_mix": mc.EMISSION_MIX, "emission_theta_min_rad": mc.EMISSION_THETA_MIN_RAD})),
     }
 
 
