@@ -98,7 +98,7 @@ class RingGeometry:
         self.sensor = sensor
         self.radii_deg = check_radii("radii_deg", radii_deg)
         self.window_radius_deg = check_radii("window_radius_deg", window_radius_deg)[0]
-        self._cos_outer = np.cos(np.radians(self.radii_deg))
+        self._cos_outer_ascending = np.cos(np.radians(self.radii_deg))[::-1].copy()
         self._cos_window = np.cos(np.radians(self.window_radius_deg))
 
     @property
@@ -106,9 +106,13 @@ class RingGeometry:
         return len(self.radii_deg)
 
     def membership(self, aoa_unit) -> tuple[np.ndarray, np.ndarray]:
-        """(ring index per flat pixel, n_rings where outside all rings; window mask per flat pixel)."""
+        """(ring index per flat pixel, n_rings where outside all rings; window mask per flat pixel).
+
+        ring i holds cos(r_i) < cos(angle) <= cos(r_(i-1)): n_rings minus the thresholds below.
+        ring_sums applies the same rule to the pixels inside the widest radius only.
+        """
         cosines = self.sensor.flat_unit_vectors @ (np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit))
-        ring = np.count_nonzero(cosines[:, None] <= self._cos_outer[None, :], axis=1)
+        ring = self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
         return ring, cosines > self._cos_window
 
     def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None) -> RingSums:
@@ -117,11 +121,14 @@ class RingGeometry:
             raise ValueError(f"frame_counts shape {np.shape(frame_counts)} does not match the ring geometry's "
                              f"{self.sensor.shape}")
         counts = np.asarray(frame_counts).reshape(-1)
-        ring, window = self.membership(aoa_unit)
+        cosines = self.sensor.flat_unit_vectors @ (np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit))
+        near = np.flatnonzero(cosines > min(self._cos_outer_ascending[0], self._cos_window))  # in a ring or the window
+        cosines, counts = cosines[near], counts[near]
+        ring = self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
         sums = np.bincount(ring, weights=counts, minlength=self.n_rings + 1)[: self.n_rings]
         pixels = np.bincount(ring, minlength=self.n_rings + 1)[: self.n_rings]
-        counted = (ring < self.n_rings) | window
-        saturated = full_scale is not None and bool(np.any(counts[counted] >= full_scale))
+        window = cosines > self._cos_window
+        saturated = full_scale is not None and bool(np.any(counts >= full_scale))
         return RingSums(sums=np.rint(sums).astype(np.int64), pixels=pixels.astype(np.int64),
                         window_sum=int(np.sum(counts[window], dtype=np.int64)),
                         window_pixels=int(np.count_nonzero(window)), saturated=saturated)
