@@ -48,8 +48,7 @@ HERZBERG_SLOPE = 7.917e-7
 #: Pressure-induced enhancement: LOWTRAN7 DENSTY(58) = (1 + 0.83 F1) * CONO2 [V], with F1 read here
 #: as the air density relative to sea level [U: our reading of F1].
 HERZBERG_PRESSURE_FACTOR = 0.83
-#: The notes rate the Herzberg term as uncertain by +-50 % (Ben-Shalom et al. field data) [V].
-HERZBERG_RELATIVE_UNCERTAINTY = 0.5
+# The notes rate the Herzberg term as uncertain by +-50 % (Ben-Shalom et al. field data) [V].
 
 # --- Rayleigh scattering (notes 2) --------------------------------------------------------------
 # Shettle's fit to Bodhaine et al. (1999): sigma = A lambda^-4 / (1 - B lambda^-2 - C lambda^-4),

@@ -75,10 +75,6 @@ class Band:
     def vacuum_response(self) -> float:
         return float(self.weights.sum())
 
-    @property
-    def n_bins(self) -> int:
-        return int(self.centres_nm.size)
-
 
 @lru_cache(maxsize=4)
 def band(temperature_k: float = c.SOURCE_TEMPERATURE_K) -> Band:
