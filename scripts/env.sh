@@ -8,6 +8,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # the canonical set and other built caches live in the checkout (make clean removes them)
 export TTI_CACHE_DIR=${TTI_CACHE_DIR:-$_tti_root/build/cache}
 export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
+# one BLAS thread per process: nodes and campaign workers run side by side on few cores, where
+# threaded OpenBLAS slows small products tenfold, and one thread keeps float results repeatable
+export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 if [ ! -f "$_tti_root/install/setup.bash" ]; then
   echo "env.sh: $_tti_root/install/setup.bash is missing: run 'make setup' first" >&2
 else
