@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 8690000000
+    nanoseconds: 8700000000
   files:
   - duration:
-      nanoseconds: 8690000000
-    message_count: 2581
+      nanoseconds: 8700000000
+    message_count: 2582
     path: ring_level.mcap
     starting_time:
-      nanoseconds_since_epoch: 1000020000000
-  message_count: 2581
+      nanoseconds_since_epoch: 1000010000000
+  message_count: 2582
   relative_file_paths:
   - ring_level.mcap
   ros_distro: jazzy
   starting_time:
-    nanoseconds_since_epoch: 1000020000000
+    nanoseconds_since_epoch: 1000010000000
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 63
@@ -318,7 +318,7 @@ rosbag2_bagfile_information:
       type: tti_msgs/msg/EngagementTruth
       type_description_hash: 
         RIHS01_bf098fb919381224228bae5c3defaf827c4cc34ebce210b5faffe452ec2803b1
-  - message_count: 83
+  - message_count: 84
     topic_metadata:
       name: /uv/rings
       offered_qos_profiles:
