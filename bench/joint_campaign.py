@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     report = {"set": args.set, "reps_rings": cases[0].reps_rings, "reps_window": cases[0].reps_window,
               "physics_hash": current_physics_hash(), "summary": summary(rows), "ms_per_call": {k: 1e3 * seconds[k] / calls[k] for k in seconds},
               "rows": [{k: r[k] for k in keep} for r in rows]}
-    out.write_text(json.dumps(report, indent=1))
+    out.write_text(json.dumps(report, separators=(",", ":")))  # rows: compact
     print(json.dumps(report["summary"], indent=1), json.dumps(report["ms_per_call"]))
     return 0
 

@@ -10,8 +10,8 @@ C means the streams do not describe the same pixels: STREAM_FAULT, rings alone.
 
 Within-bin timing. The window's 100 Hz frames also say how its counts fall inside each 10 Hz
 bin. That multinomial term is dropped: for a smooth growth its Fisher information on TTI is of
-order (bin / window)^2 = 1/400 of the between-bin information; the bound without it is 0.1 to
-0.2 % above the bound with it on the thesis cells (bench/bench_joint_tracker.py).
+order (bin / window)^2 = 1/400 of the between-bin information; the bound without it is 0.03 to
+0.18 % above the bound with it on the thesis cells (bench/bench_joint_tracker.py).
 
 Likelihood. The means are J h_i(atm, T, v) with h from the time-warped annulus tables. With the
 scale prior 1/J the intensity integrates out exactly, leaving the multinomial log-likelihood
@@ -20,8 +20,9 @@ the profile likelihood in J.
 
 Atmosphere: marginalized over the 27 thesis atmospheres (uniform prior), not interpolated
 between them: the data pin the template shape, not ozone, visibility and arena apart, and the
-mixture over a grid that spans the physical range carries that uncertainty into the interval;
-the off-grid campaign measures what a continuous atmosphere between the presets costs.
+mixture carries that uncertainty into the interval, like param_match/poisson's canonical set.
+Off the preset grid this is overconfident (docs/joint_tracker.md: coverage 0.59 on the
+off-grid set); any Atmosphere list can be the prior (joint_model.atmosphere_tables).
 
 Prior and posterior. Uniform in (range at the window's end, velocity) over the canonical box
 [100, 4500] m x [200, 1100] m/s (as param_match/poisson), i.e. density T v^2 in (ln T, ln v), the

@@ -9,9 +9,11 @@
 3. Otherwise, per atmosphere with mass: Newton steps on the log posterior from its best node,
    with the gradient and Hessian from a 9-point stencil scaled to the posterior's width; the
    Laplace evidence ln Z_k = f_k + ln det(2 pi Sigma_k) / 2 drops atmospheres more than MASS_CUT
-   below the best; each kept one gets a lattice centred on its peak, steps sd / RESOLVE, half-width
-   sqrt(2 MASS_CUT) sd (widened while its edge still carries mass: skewed posteriors), scored
-   exactly. The Laplace step only places and sizes the lattices; the quadrature is exact.
+   below the best concave peak (a peak on the prior box's edge has no concave Hessian and keeps
+   its atmosphere); each kept one gets a lattice centred on its peak, steps sd / RESOLVE,
+   Mahalanobis radius sqrt(2 MASS_CUT) + 1 (widened while its rim still carries mass: skewed
+   posteriors), scored exactly; an axis a lattice still does not resolve is refined 4x (_resolve).
+   The Laplace step only places and sizes the lattices; the quadrature is exact.
 
 Every point stands for its cell (widths hx, hy): weights exp(log posterior) hx hy, and the ln T
 marginal is the mixture of the cells' uniforms, whose CDF is exact and piecewise linear.
