@@ -10,15 +10,18 @@ after printing what was asked, 1 if no publisher or message came in time.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from tti_ros.msgtypes import import_message_type
+from tti_ros.node_main import STOP_SIGNALS
 from tti_ros.msgyaml import field, message_to_yaml
 
 
@@ -69,31 +72,36 @@ class Echo(Node):
         return bool(self.limit) and self.printed >= self.limit
 
 
-def spin_until(node: Node, predicate, timeout_s: float) -> bool:
-    """Spin node until predicate() holds or timeout_s passes; return predicate()."""
+def spin_until(node: Node, predicate, timeout_s: float, stop: threading.Event) -> bool:
+    """Spin node until predicate() holds, timeout_s passes or a stop is requested; return predicate()."""
     deadline = time.monotonic() + timeout_s
-    while rclpy.ok() and time.monotonic() < deadline and not predicate():
+    while time.monotonic() < deadline and not predicate() and not stop.is_set():
         rclpy.spin_once(node, timeout_sec=0.05)
     return predicate()
 
 
 def main(args=None) -> int:
     opts = parse_args(sys.argv[1:] if args is None else args)
-    rclpy.init()
+    stop = threading.Event()  # SIGINT / SIGTERM end the echo cleanly wherever they land
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, lambda *_: stop.set())
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Echo(opts)
     try:
-        if not spin_until(node, lambda: node.find_type() is not None, opts.timeout):
+        if not spin_until(node, lambda: node.find_type() is not None, opts.timeout, stop):
+            if stop.is_set():
+                return 0
             print(f"echo: no publisher on {opts.topic} within {opts.timeout:g} s", file=sys.stderr)
             return 1
         node.subscribe(node.find_type())
-        if node.limit and not spin_until(node, lambda: node.done, opts.timeout * node.limit):
+        if node.limit and not spin_until(node, lambda: node.done, opts.timeout * node.limit, stop):
+            if stop.is_set():
+                return 0
             print(f"echo: {node.printed} of {node.limit} messages on {opts.topic} within the timeout",
                   file=sys.stderr)
             return 1
-        while rclpy.ok() and not node.limit:
+        while not node.limit and not stop.is_set():
             rclpy.spin_once(node, timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
