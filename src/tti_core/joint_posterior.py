@@ -10,9 +10,9 @@
    with the gradient and Hessian from a 9-point stencil scaled to the posterior's width; the
    Laplace evidence ln Z_k = f_k + ln det(2 pi Sigma_k) / 2 drops atmospheres more than MASS_CUT
    below the best concave peak (a peak on the prior box's edge has no concave Hessian and keeps
-   its atmosphere); each kept one gets a lattice centred on its peak, steps sd / RESOLVE,
+   its atmosphere); each kept one gets a lattice centred on its peak, sheared along its tilt, steps sd / RESOLVE,
    Mahalanobis radius sqrt(2 MASS_CUT) + 1 (widened while its rim still carries mass: skewed
-   posteriors), scored exactly; an axis a lattice still does not resolve is refined 4x (_resolve).
+   posteriors), scored exactly; an axis a lattice still does not resolve is refined (_resolve).
    The Laplace step only places and sizes the lattices; the quadrature is exact.
 
 Every point stands for its cell (widths hx, hy): weights exp(log posterior) hx hy, and the ln T
@@ -119,8 +119,10 @@ def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
         concave = (hxx < 0) & (det > 0)
         safe = np.where(concave, det, 1.0)
         cov = np.empty((atm.size, 2, 2))
-        cov[:, 0, 0] = np.where(concave, -hyy / safe, step_x**2)
-        cov[:, 1, 1] = np.where(concave, -hxx / safe, step_y**2)
+        # not concave (a peak beyond the prior box's edge): each axis's own curvature where it is
+        # negative, else the coarse step, as that axis's width
+        cov[:, 0, 0] = np.where(concave, -hyy / safe, np.minimum(step_x**2, 1.0 / np.maximum(-hxx, 1e-300)))
+        cov[:, 1, 1] = np.where(concave, -hxx / safe, np.minimum(step_y**2, 1.0 / np.maximum(-hyy, 1e-300)))
         cov[:, 0, 1] = cov[:, 1, 0] = np.where(concave, hxy / safe, 0.0)
         dx = np.where(concave, -(hyy * gx - hxy * gy) / safe, np.sign(gx) * a)
         dy = np.where(concave, -(hxx * gy - hxy * gx) / safe, np.sign(gy) * b)
@@ -145,22 +147,28 @@ def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
 
 
 def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov) -> Cells:
-    """Lattices on each atmosphere's peak: steps sd / RESOLVE, the points within Mahalanobis radius
-    HALF_WIDTH_SD + 1 (inside the prior box), scored exactly; a lattice whose outer shell (radius
-    above HALF_WIDTH_SD) still carries mass is widened twofold and rescored."""
-    sd = np.sqrt(np.stack([cov[:, 0, 0], cov[:, 1, 1]], axis=1))
-    h = sd / np.array(RESOLVE)
-    precision = np.linalg.inv(cov)
+    """Lattices on each atmosphere's peak, sheared along the posterior's tilt: columns in ln T at
+    marginal sd / RESOLVE[0]; in each column, ln v from the conditional mean in steps of the
+    conditional sd / RESOLVE[1] (cells of one area, a regular ln T lattice, few points for a
+    strongly correlated peak). The points within Mahalanobis radius HALF_WIDTH_SD + 1 (inside
+    the prior box) are scored exactly; a lattice whose outer shell (radius above HALF_WIDTH_SD)
+    still carries mass is widened twofold and rescored."""
+    sd_x = np.sqrt(cov[:, 0, 0])
+    slope = cov[:, 0, 1] / cov[:, 0, 0]  # conditional mean of ln v per unit ln T
+    sd_y_given_x = np.sqrt(np.maximum(cov[:, 1, 1] - cov[:, 0, 1] * slope, 1e-300))
+    hx, hy = sd_x / RESOLVE[0], sd_y_given_x / RESOLVE[1]
     radius = np.full(atm.size, HALF_WIDTH_SD)
     for _ in range(MAX_WIDENINGS + 1):
         parts = []
         for k in range(atm.size):
-            n = np.ceil((radius[k] + 1) * np.array(RESOLVE)).astype(int)
-            i, j = np.meshgrid(np.arange(-n[0], n[0] + 1), np.arange(-n[1], n[1] + 1), indexing="ij")
-            dx, dy = h[k, 0] * i.ravel(), h[k, 1] * j.ravel()
-            d2 = precision[k, 0, 0] * dx * dx + 2 * precision[k, 0, 1] * dx * dy + precision[k, 1, 1] * dy * dy
+            r = radius[k] + 1
+            i, j = np.meshgrid(np.arange(-np.ceil(r * RESOLVE[0]), np.ceil(r * RESOLVE[0]) + 1),
+                               np.arange(-np.ceil(r * RESOLVE[1]), np.ceil(r * RESOLVE[1]) + 1), indexing="ij")
+            dx = hx[k] * i.ravel()
+            dy = slope[k] * dx + hy[k] * j.ravel()
+            d2 = (dx / sd_x[k]) ** 2 + ((dy - slope[k] * dx) / sd_y_given_x[k]) ** 2  # Mahalanobis
             px, py = centre[0][k] + dx, centre[1][k] + dy
-            keep = (d2 <= (radius[k] + 1) ** 2) & model.in_box(px, py)
+            keep = (d2 <= r**2) & model.in_box(px, py)
             parts.append((np.full(keep.sum(), k), d2[keep] > radius[k] ** 2, px[keep], py[keep]))
         owner, shell, px, py = (np.concatenate(p) for p in zip(*parts))
         score = _score(model, mode, counts, atm[owner], px, py)
@@ -168,13 +176,13 @@ def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov) -> C
         if grow.size == 0:
             break
         radius[grow] *= 2
-    return Cells(atm[owner], px, py, h[owner, 0], h[owner, 1], score - px - 2.0 * py)
+    return Cells(atm[owner], px, py, hx[owner], hy[owner], score - px - 2.0 * py)
 
 
 def _resolve(model: JointModel, mode: str, counts, cells: Cells) -> tuple[Cells, int]:
     """Refine, per atmosphere, the axes its lattice does not resolve (axis slack above
-    SLACK_RESOLVED / 2): 4 times finer over the span of its points with mass, widened by one old
-    step each side (a peak on the prior box's edge, where Newton's Hessian does not apply).
+    SLACK_RESOLVED / 2): 2, 4 or 8 times finer over the span of its points with mass, widened by
+    one old step each side (a peak on the prior box's edge, where Newton's Hessian does not apply).
     Returns the cells and how many points were scored."""
     scored = 0
     for _ in range(MAX_REFINES):
@@ -188,7 +196,9 @@ def _resolve(model: JointModel, mode: str, counts, cells: Cells) -> tuple[Cells,
             if max(slack) <= SLACK_RESOLVED / 2 or not mass.any():
                 parts.append(mine)
                 continue
-            fx, fy = (4 if a > SLACK_RESOLVED / 2 else 1 for a in slack)
+            # the drop to a neighbour scales as the step squared: the power of 2 that brings it under
+            fx, fy = (min(8, 2 ** math.ceil(0.5 * math.log2(a / (SLACK_RESOLVED / 2)))) if a > SLACK_RESOLVED / 2
+                      else 1 for a in slack)
             nx, ny = hx / fx, hy / fy
             gx = np.arange(x[mass].min() - hx, x[mass].max() + hx + nx / 2, nx)
             gy = np.arange(y[mass].min() - hy, y[mass].max() + hy + ny / 2, ny)
