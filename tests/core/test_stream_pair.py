@@ -7,23 +7,23 @@ from tti_core.stream_pair import StreamPair
 MS = 1_000_000
 
 
-def frame_args(k):
-    return k, (k + 1) * 10 * MS, 10 * MS, 100 + k
+def frame_args(k, offset_ns=0):
+    return k, (k + 1) * 10 * MS + offset_ns, 10 * MS, 100 + k
 
 
 def bin_args(b):
     return 10 * b, 10 * b + 9, (10 * b + 10) * 10 * MS, 100 * MS, (b, 2 * b, 3 * b)
 
 
-def run(order, n_frames=260, skip_frames=(), skip_bins=()):
+def run(order, n_frames=260, skip_frames=(), skip_bins=(), frame_offset_ns=0):
     pair, out = StreamPair(), []
     for k in range(n_frames):
         if order == "frames_first" and k not in skip_frames:
-            out += pair.add_frame(*frame_args(k))
+            out += pair.add_frame(*frame_args(k, frame_offset_ns))
         if (k + 1) % 10 == 0 and (k // 10) not in skip_bins:
             out += pair.add_bin(*bin_args(k // 10))
         if order == "bins_first" and k not in skip_frames:
-            out += pair.add_frame(*frame_args(k))
+            out += pair.add_frame(*frame_args(k, frame_offset_ns))
     return out
 
 
@@ -51,3 +51,8 @@ def test_a_stalled_ring_stream_leaves_the_window_alone():
     alone = [w for w in out if w.rings is None]
     assert alone and all("window alone" in w.reason and len(w.window) == 200 for w in alone)
     assert alone[0].last_frame_index >= 209 + 50
+
+
+def test_stamps_that_disagree_leave_the_rings_alone():
+    out = run("frames_first", n_frames=210, frame_offset_ns=5 * MS)  # same indices, 5 ms off
+    assert out and all(w.window is None and "disagree" in w.reason for w in out)
