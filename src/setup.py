@@ -25,6 +25,7 @@ setup(
             "tti-tables = tti_core.scattering_tables:main",
             "tti-figures = tti_core.figures:main",
             "tti-canonical = tti_core.canonical_set:main",
+            "tti-eval = tti_core.evaluation.cli:main",
         ]
     },
 )
