@@ -96,8 +96,10 @@ class CanonicalSet:
     @property
     def nbytes(self) -> int:
         """Memory held by the set and its views (bytes)."""
-        arrays = (self.means, self.unit, self.log_p, self.total_per_mw_sr, self.tti_s)
-        return sum(a.nbytes for a in arrays) + sum(getattr(a, "nbytes", 0) for a in self._memo.values())
+        arrays = [self.means, self.unit, self.log_p, self.total_per_mw_sr, self.tti_s]
+        for view in self._memo.values():  # an array, or a tuple of arrays and scalars
+            arrays.extend(v for v in (view if isinstance(view, tuple) else (view,)) if isinstance(v, np.ndarray))
+        return sum(a.nbytes for a in arrays)
 
     def grid_index(self, flat):
         """(atmosphere, velocity, range) positions of flat entry indices."""

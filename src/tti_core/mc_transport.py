@@ -290,6 +290,7 @@ def run_transport(medium: PhaseMixture, n_packets: int, seed: int, grid: TallyGr
     flux_b = np.zeros((n_batches, error_a.shape[0], shape[0], shape[1]))
     o1_flux_b = np.zeros_like(flux_b)
     net_b = np.zeros((n_batches, shape[0]))
+    exact = 0.0
     for b, child in enumerate(np.random.SeedSequence(seed).spawn(n_batches)):
         rng = np.random.default_rng(child)
         tally = _Tally(grid, medium, exact_absorption_ratios)
@@ -301,7 +302,7 @@ def run_transport(medium: PhaseMixture, n_packets: int, seed: int, grid: TallyGr
         net_b[b] = tally.net * norm
         for key, values in zip(sums, (tally.all_w, tally.all_wd, tally.o1_w, tally.o1_wd)):
             sums[key] += values * (4.0 * np.pi / n_packets)
-        exact = tally.exact * (4.0 * np.pi / n_packets) + (exact if b else 0.0)
+        exact = exact + tally.exact * (4.0 * np.pi / n_packets)
     return TransportTallies(
         grid=grid, medium=medium, n_packets=int(n_packets), seed=int(seed),
         weight=sums["w"].reshape(shape), weight_delta=sums["wd"].reshape(shape),
@@ -309,3 +310,4 @@ def run_transport(medium: PhaseMixture, n_packets: int, seed: int, grid: TallyGr
         flux_batches=flux_b, order1_flux_batches=o1_flux_b, net_flux_batches=net_b,
         exact_flux=exact.reshape(-1, shape[0], shape[1]),
     )
+

@@ -1,13 +1,26 @@
 """Poisson-optimal parameter matching ("param_match/poisson"; estimation-notes 3.1, DESIGN 5.2).
 
 Likelihood. The window's counts z_i are Poisson with means s h_i (s the intensity in mW/sr, h an
-entry per mW/sr). Maximizing over s gives s = N / sum h (N = sum z) and leaves, up to terms free
-of the entry, the multinomial log-likelihood L = sum_i z_i log p_i with p = h / sum h: one GEMV
-over the set's log_p view. A scale prior 1/s marginalizes s to Gamma(N) / prod z_i! * prod p_i^z_i:
-the same shape, so L is both the profile and the marginal log-likelihood.
+entry per mW/sr). Maximizing over s > 0 gives s = N / H (N = sum z, H = sum h) and leaves, up to
+terms free of the entry, the multinomial log-likelihood L = sum_i z_i log p_i with p = h / H: one
+GEMV over the set's log_p view. It uses the ring shapes only, as the thesis's cost does.
+The intensity is held to its prior's range [s_lo, s_hi] = INTENSITY_PRIOR_MW_SR: profiled over
+that range instead of s > 0, the log-likelihood is L + b with
+  b = N (log x - x + 1),  x = s* H / N,  s* = clip(N / H, s_lo, s_hi),
+which is 0 where an intensity inside the range explains the window's total and negative where the
+entry is too dim (or too bright) to give N counts at any plausible intensity. This is what the
+total count says about range and atmosphere: on the physics, a window from a mid-range source in
+nominal air is matched almost as well by far entries in clearer air (ATM 5 at 250 m/s and 2000 m:
+ATM 26, 18 and 9 near 4400 m held half the posterior), but those need a source several times
+brighter. The range is the thesis's typical 5 to 500 mW/sr (3.2.2, 3.6.1), widened 5 times down
+and 10 times up. A source outside it would be forced onto a wrong, brighter or dimmer, entry:
+when the best L + b falls more than PRIOR_CONFLICT below the best L (the data reject every
+intensity in the range), b is dropped and the window is matched on its ring shapes alone; the
+estimate is then flagged AT_BOUND, as is one whose best point's intensity N / H lies outside.
 
 Prior. Uniform over the grid's box: the 27 atmospheres equally likely, range at the window's end
-uniform on [100, 4500] m and closing velocity uniform on [200, 1100] m/s, independent.
+uniform on [100, 4500] m and closing velocity uniform on [200, 1100] m/s, independent; the
+intensity, independent of them, within INTENSITY_PRIOR_MW_SR (profiled, as above).
 
 Posterior and refinement. The posterior over (atmosphere, range, velocity) is integrated by the
 midpoint rule. Where the grid resolves it (its TTI standard deviation spans at least RESOLVE grid
@@ -24,10 +37,10 @@ interval and the standard error of that posterior; range_m and velocity_mps at t
 quadrature point (posterior means of range and velocity would average modes of different
 atmospheres, which share a TTI but not a range: the ring shapes pin TTI far better); confidence
 P(|TTI - tti_s| <= 0.2 tti_s | z) (ConfidenceKind.POSTERIOR_20PCT); atmosphere_index = the most
-probable atmosphere; intensity = the ML N / sum h at the best quadrature point; fit_cost = the
+probable atmosphere; intensity = N / H at the best quadrature point; fit_cost = the
 multinomial deviance 2 sum z log(z / N p) there (about chi-square with 59 dof when the model
 fits); AT_BOUND when the best entry lies on the edge of the range or velocity grid (the clipping
-of thesis 3.6.2), since the posterior is then truncated by the grid.
+of thesis 3.6.2), since the posterior is then truncated by the grid, or when the intensity is.
 """
 from __future__ import annotations
 
@@ -50,11 +63,13 @@ RESOLVE = 1.5  # quadrature step at most (posterior TTI sd) / RESOLVE
 MAX_UPSAMPLE = 16  # at most 16 quadrature steps per grid step
 POINT_BUDGET = 2000  # at most this many refined quadrature points a window
 PCA_RANK = 16  # rank of the projection that bounds L to skip entries without mass
+INTENSITY_PRIOR_MW_SR = (1.0, 5000.0)  # thesis 3.2.2's typical 5..500 mW/sr, widened 5 times down, 10 up
+PRIOR_CONFLICT = 10.0  # max L - max (L + b) above this: no intensity inside the prior fits; b is dropped
 
 
 @dataclass(frozen=True)
 class Quadrature:
-    """Posterior quadrature points: log-likelihood, TTI, range, velocity, atmosphere position."""
+    """Posterior quadrature points: log-likelihood L + b, TTI, range, velocity, atmosphere position."""
 
     log_like: np.ndarray
     tti_s: np.ndarray
@@ -63,6 +78,10 @@ class Quadrature:
     atmosphere: np.ndarray
     log_total_per_mw_sr: np.ndarray
     log_p_best: np.ndarray  # the template shape at the best point (for the deviance)
+    best_entry: int  # the entry of highest likelihood L + b
+    half_width_s: float  # TTI half-width of the cell each point stands for
+    refined: int  # points evaluated between the grid's entries (0: the entries themselves are the points)
+    with_intensity: bool  # b is in log_like (False: the window's total overruled the intensity prior)
 
 
 def estimate_poisson(z, cset: CanonicalSet | None = None) -> TtiEstimate:
@@ -72,44 +91,89 @@ def estimate_poisson(z, cset: CanonicalSet | None = None) -> TtiEstimate:
     if isinstance(prepared, TtiEstimate):
         return prepared
     counts, cset = prepared
-    keep, scores = _entries_with_mass(cset, counts)
+    return _summary(cset, counts, posterior_quadrature(cset, counts), start)
+
+
+def posterior_quadrature(cset: CanonicalSet, counts: np.ndarray, intensity_prior: bool = True) -> Quadrature:
+    """The log-likelihood at the posterior's quadrature points: the entries with mass, or a finer grid.
+
+    The finer grid has upsample points per grid step, lowered until it fits in POINT_BUDGET;
+    when it comes down to one, the entries themselves are the points. intensity_prior=False
+    leaves out b (the ring shapes alone, as before the intensity prior; for studies).
+    """
+    keep, scores, best_shape = _entries_with_mass(cset, counts, with_intensity=intensity_prior)
+    with_intensity = intensity_prior and best_shape - float(scores.max()) <= PRIOR_CONFLICT
+    if intensity_prior and not with_intensity:  # the total needs an intensity outside the prior: data overrule it
+        keep, scores, _ = _entries_with_mass(cset, counts, with_intensity=False)
     best = int(keep[np.argmax(scores)])
+    boxes = _windows(cset, keep)
+    sizes = [(vs.stop - vs.start, rs.stop - rs.start) for _, vs, rs in boxes]
     upsample = _upsample_factor(cset, scores, keep, best)
-    quad = _refined(cset, counts, keep, upsample) if upsample > 1 else _grid(cset, scores, keep, best)
-    scored = cset.n_entries + (quad.tti_s.size if upsample > 1 else 0)
-    return _summary(cset, counts, quad, best, _half_cell_s(cset, best) / upsample, scored, start)
+    while upsample > 1 and _points(sizes, upsample) > POINT_BUDGET:
+        upsample -= 1
+    half_width = _half_cell_s(cset, best) / upsample
+    if upsample == 1:
+        return _grid(cset, scores, keep, best, half_width, with_intensity)
+    return _refined(cset, counts, boxes, upsample, best, half_width, with_intensity)
 
 
-def _entries_with_mass(cset: CanonicalSet, counts) -> tuple[np.ndarray, np.ndarray]:
-    """Entries with L >= max L - MASS_CUT and their exact L, without a GEMV over the whole set.
+def _entries_with_mass(cset: CanonicalSet, counts, with_intensity: bool) -> tuple[np.ndarray, np.ndarray, float]:
+    """Entries with L + b >= max (L + b) - MASS_CUT, their exact L + b, and max L; no GEMV over the set.
+
+    Without the intensity term (b = 0), the entries with L >= max L - MASS_CUT and their L.
 
     L_k = z . log p_k is bounded through a rank-PCA_RANK projection of the log_p rows,
-    log p_k = c + B a_k + r_k with r_k orthogonal to B: |L_k - z.c - (B^T z).a_k| <= |z - B B^T z| |r_k|
-    (Cauchy-Schwarz), plus float32 rounding (a per-entry slope times |B^T z|, and a relative
-    margin on the bound arithmetic). Only entries whose upper bound reaches a lower bound of
-    max L minus MASS_CUT are scored exactly: the result is that of scoring every entry.
+    log p_k = c + U a_k + r_k with r_k orthogonal to U: |L_k - z.c - (U^T z).a_k| <= |z - U U^T z| |r_k|
+    (Cauchy-Schwarz), plus float32 rounding (a per-entry slope times |U^T z|, and a relative
+    margin on the bound arithmetic). b_k <= 0, so an entry with L_k + b_k at or above a level has
+    L_k there too: the entries whose upper bound on L reaches the level are scored exactly, the
+    level starting at a lower bound of max L minus MASS_CUT and lowered to the cut of max (L + b)
+    if the intensity term pushed that below it. The result is that of scoring every entry.
     """
     center, basis, coeffs, slack_per_count = cset.memo(("poisson_pca", PCA_RANK), lambda: _projection(cset))
     q = basis.T @ counts
     approx = coeffs @ q.astype(np.float32)  # L_k - z.c, approximately
-    slack = slack_per_count * np.float32(max(np.linalg.norm(counts - basis @ q), np.linalg.norm(q)))
+    scale = np.float32(max(np.linalg.norm(counts - basis @ q), np.linalg.norm(q)))
     top = int(np.argmax(approx))
-    floor = float(approx[top]) - float(slack[top]) - MASS_CUT
-    floor -= 1.0 + 1e-5 * (abs(floor) + float(np.abs(approx).max()))  # float32 arithmetic of the bounds
-    candidates = np.flatnonzero(approx + slack >= floor)
-    if candidates.size > cset.n_entries // 4:  # a flat likelihood: one GEMV is cheaper than a gather
-        candidates = np.arange(cset.n_entries)
-    scores = cset.log_p[candidates] @ counts
-    mass = scores >= scores.max() - MASS_CUT
-    return candidates[mass], scores[mass]
+    upper = np.multiply(slack_per_count, scale)
+    upper += approx
+    largest = max(float(approx[top]), -float(approx.min()))  # max |approx|
+    level = float(approx[top]) - float(slack_per_count[top] * scale) - MASS_CUT  # <= max L - MASS_CUT - z.c
+    offset = float(center @ counts)
+    n = float(counts.sum())
+    while True:
+        floor = level - 1.0 - 1e-5 * (abs(level) + largest)  # float32 arithmetic of the bounds
+        candidates = np.flatnonzero(upper >= floor)
+        if candidates.size > cset.n_entries // 4:  # a flat likelihood: one GEMV is cheaper than a gather
+            candidates = np.arange(cset.n_entries)
+        shape_scores = cset.log_p[candidates] @ counts
+        scores = shape_scores + intensity_term(n, np.log(cset.total_per_mw_sr[candidates])) if with_intensity \
+            else shape_scores
+        cut = float(scores.max()) - MASS_CUT
+        if cut - offset >= level or candidates.size == cset.n_entries:
+            break
+        level = cut - offset
+    mass = scores >= cut
+    return candidates[mass], scores[mass], float(shape_scores.max())
+
+
+def intensity_term(n_counts: float, log_total_per_mw_sr) -> np.ndarray:
+    """b of each entry: the log-likelihood of the total N with the intensity held to its prior's range.
+
+    N (log x - x + 1) with x = s* H / N and s* = N / H clipped to INTENSITY_PRIOR_MW_SR: 0 inside.
+    """
+    log_n = math.log(n_counts)
+    low, high = (math.log(s) for s in INTENSITY_PRIOR_MW_SR)
+    log_x = np.clip(log_n - log_total_per_mw_sr, low, high) + log_total_per_mw_sr - log_n
+    return n_counts * (log_x - np.expm1(log_x))
 
 
 def _projection(cset: CanonicalSet):
     """Centre and basis of the log_p rows, float32 coefficients, and per-entry bound slopes.
 
     A slope is |r_k| + (PCA_RANK + 2) eps |a_k|: the residual norm plus float32 rounding of the
-    coefficients and of their product with B^T z; the slack of entry k is its slope times
-    max(|z - B B^T z|, |B^T z|).
+    coefficients and of their product with U^T z; the slack of entry k is its slope times
+    max(|z - U U^T z|, |U^T z|).
     """
     center = cset.log_p.mean(axis=0, dtype=np.float64)
     chunks = np.array_split(np.arange(cset.n_entries), 16)
@@ -145,11 +209,12 @@ def _upsample_factor(cset: CanonicalSet, scores, keep, best) -> int:
     return int(min(max(wanted, 1), MAX_UPSAMPLE))
 
 
-def _grid(cset: CanonicalSet, scores, keep, best) -> Quadrature:
+def _grid(cset: CanonicalSet, scores, keep, best: int, half_width: float, with_intensity: bool) -> Quadrature:
     """The grid nodes themselves as quadrature points."""
     a, v, r = cset.grid_index(keep)
     return Quadrature(scores, cset.tti_s[keep], cset.ranges_m[r], cset.velocities_mps[v], a,
-                      np.log(cset.total_per_mw_sr[keep]), cset.log_p[best].astype(np.float64))
+                      np.log(cset.total_per_mw_sr[keep]), cset.log_p[best].astype(np.float64), best, half_width, 0,
+                      with_intensity)
 
 
 def _windows(cset: CanonicalSet, keep) -> list[tuple[int, slice, slice]]:
@@ -174,30 +239,33 @@ def _hat_matrix(n: int, upsample: int) -> np.ndarray:
     return np.maximum(0.0, 1.0 - np.abs(x[:, None] - np.arange(n)[None, :]))
 
 
-def _refined(cset: CanonicalSet, counts, keep, upsample: int) -> Quadrature:
-    """Exact likelihood on an upsampled grid of interpolated templates inside the mass boxes."""
-    boxes = _windows(cset, keep)
-    sizes = [(vs.stop - vs.start, rs.stop - rs.start) for _, vs, rs in boxes]
-    while upsample > 1 and _points(sizes, upsample) > POINT_BUDGET:
-        upsample -= 1
+def _refined(cset: CanonicalSet, counts, boxes, upsample: int, best: int, half_width: float,
+             with_intensity: bool) -> Quadrature:
+    """Exact likelihood on an upsampled grid of interpolated templates inside the mass boxes.
+
+    With g the interpolated log p (log h interpolated, up to its normalization) and
+    c = log sum exp g, the likelihood is z . g - N c + B: only the best point's row is normalized.
+    The shapes are floored at P_FLOOR, so g >= log P_FLOOR and exp(g) needs no shift.
+    """
     grid = cset.log_p.reshape(cset.grid_shape + (cset.n_elements,))
-    log_total = np.log(cset.total_per_mw_sr).reshape(cset.grid_shape)
+    totals = cset.total_per_mw_sr.reshape(cset.grid_shape)
+    ones = np.ones(cset.n_elements)
+    n = float(counts.sum())
     parts = []
     for atm, vs, rs in boxes:
         wv, wr = _hat_matrix(vs.stop - vs.start, upsample), _hat_matrix(rs.stop - rs.start, upsample)
-        log_p = np.matmul(wr, grid[atm, vs, rs])  # (velocities, ranges', elements)
-        log_p = np.tensordot(wv, log_p, axes=(1, 0)).reshape(-1, cset.n_elements)
-        top = log_p.max(axis=1, keepdims=True)
-        norm = top + np.log(np.exp(log_p - top).sum(axis=1, keepdims=True))  # renormalize: log h interpolated
-        log_p -= norm
+        g = np.matmul(wr, grid[atm, vs, rs])  # (velocities, ranges', elements)
+        g = np.tensordot(wv, g, axes=(1, 0)).reshape(-1, cset.n_elements)
+        norm = np.log(np.exp(g) @ ones)
         range_m, velocity = np.meshgrid(wr @ cset.ranges_m[rs], wv @ cset.velocities_mps[vs])
-        log_h_total = (wv @ log_total[atm, vs, rs] @ wr.T).ravel() + norm[:, 0]
-        parts.append((log_p, range_m.ravel(), velocity.ravel(), log_h_total, np.full(range_m.size, atm)))
-    log_p_all = np.concatenate([p[0] for p in parts])
-    log_like = log_p_all @ counts
-    range_m, velocity = np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
-    return Quadrature(log_like, range_m / velocity, range_m, velocity, np.concatenate([p[4] for p in parts]),
-                      np.concatenate([p[3] for p in parts]), log_p_all[np.argmax(log_like)])
+        log_h_total = (wv @ np.log(totals[atm, vs, rs]) @ wr.T).ravel() + norm
+        log_like = g @ counts - n * norm + (intensity_term(n, log_h_total) if with_intensity else 0.0)
+        parts.append((g, log_like, range_m.ravel(), velocity.ravel(), log_h_total, np.full(range_m.size, atm)))
+    g, log_like, range_m, velocity, log_h_total, atmosphere = (np.concatenate(p) for p in zip(*parts))
+    top = int(np.argmax(log_like))
+    log_p_top = g[top] - np.log(np.exp(g[top]).sum())
+    return Quadrature(log_like, range_m / velocity, range_m, velocity, atmosphere, log_h_total, log_p_top, best,
+                      half_width, log_like.size, with_intensity)
 
 
 def _smoothed_cdf(x, tti_sorted, weights_sorted, half_width: float):
@@ -212,14 +280,13 @@ def _smoothed_cdf(x, tti_sorted, weights_sorted, half_width: float):
     return (ramp_integral(x + half_width) - ramp_integral(x - half_width)) / (2.0 * half_width)
 
 
-def _summary(cset: CanonicalSet, counts, quad: Quadrature, best: int, half_width: float, scored: int,
-             start: float) -> TtiEstimate:
+def _summary(cset: CanonicalSet, counts, quad: Quadrature, start: float) -> TtiEstimate:
     """Posterior moments, interval and confidence from the quadrature; ML intensity and deviance."""
     weights = np.exp(quad.log_like - quad.log_like.max())
     weights /= weights.sum()
     order = np.argsort(quad.tti_s)
     tti, w = quad.tti_s[order], weights[order]
-    mean = float(w @ tti)
+    mean, half_width = float(w @ tti), quad.half_width_s
     variance = float(w @ (tti - mean) ** 2) + half_width**2 / 3.0  # + each cell's own spread
     knots = np.sort(np.concatenate((tti - half_width, tti + half_width)))
     cdf = _smoothed_cdf(knots, tti, w, half_width)  # exact: the CDF is linear between knots
@@ -231,18 +298,25 @@ def _summary(cset: CanonicalSet, counts, quad: Quadrature, best: int, half_width
     top = int(np.argmax(quad.log_like))
     n = counts.sum()
     deviance = 2.0 * float(np.sum(xlogy(counts, counts / n) - counts * quad.log_p_best))
-    _, v, r = cset.grid_index(best)
-    at_edge = r in (0, cset.grid_shape[2] - 1) or v in (0, cset.grid_shape[1] - 1)
+    _, v, r = cset.grid_index(quad.best_entry)
+    intensity = float(n * math.exp(-quad.log_total_per_mw_sr[top]))  # N / H: the ML intensity of the best point
+    bounds = [message for message, hit in (
+        ("posterior truncated by the edge of the range or velocity grid",
+         r in (0, cset.grid_shape[2] - 1) or v in (0, cset.grid_shape[1] - 1)),
+        (f"source intensity {intensity:.3g} mW/sr outside the prior's {INTENSITY_PRIOR_MW_SR[0]:g} to "
+         f"{INTENSITY_PRIOR_MW_SR[1]:g}" + ("" if quad.with_intensity else ": matched on the ring shapes alone"),
+         not (quad.with_intensity and INTENSITY_PRIOR_MW_SR[0] <= intensity <= INTENSITY_PRIOR_MW_SR[1])),
+    ) if hit]
     return TtiEstimate(
         method=METHOD,
-        status=Status.AT_BOUND if at_edge else Status.OK,
-        message="posterior truncated by the edge of the range or velocity grid" if at_edge else "",
+        status=Status.AT_BOUND if bounds else Status.OK,
+        message="; ".join(bounds),
         tti_s=mean,
         range_m=float(quad.range_m[top]),
         velocity_mps=float(quad.velocity_mps[top]),
-        intensity_mw_sr=float(n * math.exp(-quad.log_total_per_mw_sr[top])),
+        intensity_mw_sr=intensity,
         atmosphere_index=int(cset.atmospheres[int(np.argmax(atm_mass))]),
-        iterations=int(scored),
+        iterations=cset.n_entries + quad.refined,  # every entry is bounded or scored, then the finer points
         standard_error_s=math.sqrt(variance),
         interval_lower_s=float(lower),
         interval_upper_s=float(upper),

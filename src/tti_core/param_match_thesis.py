@@ -66,7 +66,6 @@ def estimate_coarse_to_fine(z, cset: CanonicalSet | None = None, stride: int = S
     if isinstance(prepared, TtiEstimate):
         return prepared
     counts, cset = prepared
-    z32 = counts.astype(np.float32)
     order = search_order(cset.atmospheres)
     coarse = cset.memo(("thesis_coarse", stride), lambda: _coarse_table(cset, order, stride))
     scores = coarse @ counts.astype(np.float32)  # eq. 3.8 on the coarse grid: (atm, velocity, range)

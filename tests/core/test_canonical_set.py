@@ -126,3 +126,12 @@ def test_info_command(fake_physics, tmp_path, capsys):
     assert cs_mod.main(["info", "--path", str(path)]) == 0
     out = capsys.readouterr().out
     assert "entries: 48 = 2 atmospheres x 4 velocities" in out and TOY_HASH in out
+
+
+def test_nbytes_counts_the_matchers_memo_views():
+    cset = small_set()
+    base = cset.nbytes
+    assert base == sum(a.nbytes for a in (cset.means, cset.unit, cset.log_p, cset.total_per_mw_sr, cset.tti_s))
+    cset.memo("array", lambda: np.zeros(10))
+    cset.memo("tuple", lambda: (np.zeros(5, dtype=np.float32), np.zeros((2, 3)), 7))
+    assert cset.nbytes == base + 80 + 20 + 48

@@ -6,7 +6,6 @@ for 20 s. Memory: each process's resident set, sampled every second, may grow by
 40 MB from the end of the warm-up (10 % of the run, at least 5 s) to the end: a leak of one
 frame per second (197 kB) over 10 minutes would exceed it.
 """
-import os
 import signal
 import time
 from pathlib import Path

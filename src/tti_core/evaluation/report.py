@@ -246,7 +246,7 @@ def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreem
                      for h in head])
     lines.append("")
     for improved, thesis, note in (("pm-poisson", "pm-thesis", ""),
-                                   ("cf-profile", "cf-thesis", f" (`cf-thesis` over its converged runs only)")):
+                                   ("cf-profile", "cf-thesis", " (`cf-thesis` over its converged runs only)")):
         share = paired_wins(rows, improved, thesis)
         if math.isfinite(share):
             lines.append(f"- `{improved}` has a lower pooled rms than `{thesis}` on {share:.0%} of the "

@@ -1,0 +1,242 @@
+"""Parameter matchers on the physics canonical set: exact entries, refinement, seeded Monte Carlo.
+
+The set is the one of $TTI_CACHE_DIR (load_canonical_set: read once, built first when it is
+missing or stale). Monte Carlo references are run_physics_cell(..., runs=2000, seed=1000);
+shorter runs with other seeds must agree with them within their Monte Carlo error.
+"""
+import numpy as np
+import pytest
+
+from param_match_mc import (PHYSICS_CELLS, PhysicsCell, assert_coverage, assert_matches_reference,
+                            assert_poisson_no_worse, grid_draws, prior_entries, run_physics_cell, run_windows,
+                            thesis_test_set_entries)
+from tti_core.canonical_set import load_canonical_set
+from tti_core.estimate import Status
+from tti_core.param_match_poisson import (INTENSITY_PRIOR_MW_SR, POINT_BUDGET, _entries_with_mass, _half_cell_s,
+                                          _upsample_factor, estimate_poisson, posterior_quadrature)
+from tti_core.param_match_thesis import STRIDE, estimate_coarse_to_fine, estimate_exhaustive, search_order
+
+
+@pytest.fixture(scope="module")
+def cset():
+    return load_canonical_set()
+
+
+def on_grid(est, cset):
+    """(atmosphere, velocity, range) positions of an estimate's range, velocity and atmosphere."""
+    return (int(np.flatnonzero(cset.atmospheres == est.atmosphere_index)[0]),
+            int(np.flatnonzero(cset.velocities_mps == est.velocity_mps)[0]),
+            int(np.flatnonzero(cset.ranges_m == est.range_m)[0]))
+
+
+def test_noiseless_grid_points_give_the_exact_entry(cset):
+    """Exhaustive (eq. 3.8) and Poisson (its best point) on noiseless windows of set entries.
+
+    The Poisson window is bright (but inside the intensity prior). Its reported atmosphere is
+    the one of most posterior mass, which for some far entries is a neighbour in ozone whose
+    likelihood is nearly equal, so the test reads the best point of the quadrature.
+    """
+    entries = np.random.default_rng(31).choice(cset.n_entries, 60, replace=False)
+    corners = np.ravel_multi_index(([0, 26, 26, 0], [0, 36, 0, 36], [0, 176, 176, 0]), cset.grid_shape)
+    for entry in np.concatenate((entries, corners)):
+        truth = tuple(int(i) for i in cset.grid_index(entry))
+        window = cset.means[entry].astype(np.float64)
+        full = estimate_exhaustive(window * 300.0, cset)
+        assert on_grid(full, cset) == truth
+        assert full.fit_cost == pytest.approx(0.0, abs=2e-3) and full.intensity_mw_sr == pytest.approx(300.0, rel=1e-4)
+        quad = posterior_quadrature(cset, window * 4000.0)
+        top = int(np.argmax(quad.log_like))
+        assert (quad.best_entry, quad.range_m[top], quad.velocity_mps[top]) == (
+            entry, cset.ranges_m[truth[2]], cset.velocities_mps[truth[1]]) and quad.atmosphere[top] == truth[0]
+        post = estimate_poisson(window * 4000.0, cset)
+        assert (post.range_m, post.velocity_mps) == (cset.ranges_m[truth[2]], cset.velocities_mps[truth[1]])
+        assert post.intensity_mw_sr == pytest.approx(4000.0, rel=1e-4)
+        if post.status == Status.OK:  # at a corner the prior's edge truncates the posterior and moves its mean
+            assert abs(post.tti_s - cset.tti_s[entry]) <= post.standard_error_s  # the posterior mean, not the node
+
+
+def test_noiseless_physics_windows_at_grid_points_give_the_exact_entry(cset):
+    """Windows from the signal model in float64 (not the stored float32 templates), ATM 5."""
+    cells = [PhysicsCell(5, v, r, 4000.0) for v, r in ((200.0, 100.0), (500.0, 2000.0), (250.0, 3000.0),
+                                                     (1100.0, 4500.0), (725.0, 1225.0))]
+    for cell in cells:
+        truth = (4, int(np.flatnonzero(cset.velocities_mps == cell.velocity_mps)[0]),
+                 int(np.flatnonzero(cset.ranges_m == cell.range_m)[0]))
+        window = cell.mean_window()
+        assert on_grid(estimate_exhaustive(window, cset), cset) == truth
+        assert on_grid(estimate_poisson(window, cset), cset) == truth
+
+
+def test_coarse_to_fine_returns_the_exact_entry_on_noiseless_coarse_grid_points(cset):
+    order = search_order(cset.atmospheres)
+    rng = np.random.default_rng(32)
+    for _ in range(40):
+        truth = (int(order[STRIDE * rng.integers(0, 9)]), STRIDE * int(rng.integers(0, 13)),
+                 STRIDE * int(rng.integers(0, 59)))
+        window = cset.means[np.ravel_multi_index(truth, cset.grid_shape)] * 300.0
+        assert on_grid(estimate_coarse_to_fine(window, cset), cset) == truth
+
+
+@pytest.mark.parametrize("velocity_mps, range_m", [(512.3, 2010.7), (733.3, 3333.3), (260.0, 180.0),
+                                                   (1037.0, 4187.0), (333.0, 1250.0)])
+def test_refinement_removes_the_grid_quantization_on_the_physics(cset, velocity_mps, range_m):
+    """Bright noiseless ATM 5 windows off the grid: within a fifth of a grid step (25 m, 25 m/s)."""
+    cell = PhysicsCell(5, velocity_mps, range_m, 4000.0)
+    est = estimate_poisson(np.round(cell.mean_window()), cset)
+    assert (est.atmosphere_index, est.status) == (5, Status.OK)
+    assert abs(est.range_m - range_m) <= 5.0 and abs(est.velocity_mps - velocity_mps) <= 5.0
+    grid = estimate_exhaustive(np.round(cell.mean_window()), cset)
+    assert abs(est.tti_s - cell.tti_s) <= min(abs(grid.tti_s - cell.tti_s), 0.01 * cell.tti_s) + 2e-3
+
+
+def test_quadrature_fits_its_budget_and_each_point_stands_for_its_own_cell(cset):
+    """The finer grid's step is lowered to fit POINT_BUDGET, and the cell width follows the step used.
+
+    At 250 m/s and 3000 m the mass spreads over several atmospheres: the wanted finer grid does
+    not fit, and the entries themselves are the points.
+    """
+    rng = np.random.default_rng(33)
+    lowered_to_entries = 0
+    for cell in (PhysicsCell(5, 500.0, 1000.0), PhysicsCell(5, 250.0, 3000.0)):
+        for _ in range(6):
+            counts = rng.poisson(cell.mean_window()).reshape(60).astype(float)
+            quad = posterior_quadrature(cset, counts)
+            steps = round(25.0 / np.diff(np.unique(quad.range_m.round(6))).min()) if quad.refined else 1
+            assert quad.refined <= POINT_BUDGET
+            assert quad.half_width_s == pytest.approx(_half_cell_s(cset, quad.best_entry) / steps, rel=1e-12)
+            keep, scores, _ = _entries_with_mass(cset, counts, with_intensity=True)
+            lowered_to_entries += steps == 1 < _upsample_factor(cset, scores, keep, quad.best_entry)
+    assert lowered_to_entries > 0
+
+
+def test_a_source_brighter_than_the_intensity_prior_is_matched_on_its_shapes_and_flagged(cset):
+    """20 W/sr at 1000 m: no entry gives the total at 5000 mW/sr or less without a worse shape fit."""
+    cell = PhysicsCell(5, 500.0, 1000.0, 2e4)
+    rng = np.random.default_rng(34)
+    for _ in range(5):
+        est = estimate_poisson(rng.poisson(cell.mean_window()), cset)
+        assert est.valid and est.status == Status.AT_BOUND and "outside the prior" in est.message
+        assert est.intensity_mw_sr == pytest.approx(2e4, rel=0.01)
+        assert abs(est.tti_s - cell.tti_s) <= 0.01 * cell.tti_s
+
+
+def test_the_intensity_prior_removes_the_aliases_that_need_a_far_brighter_source(cset):
+    """ATM 5, 250 m/s, 2000 m, 50 mW/sr: on the ring shapes alone, high-ozone atmospheres near
+    4400 m (ATM 18, 9: a source near 10 W/sr) hold about a fifth of the posterior; with the
+    window's total at an intensity inside the prior, none."""
+    rng = np.random.default_rng(35)
+    beyond = {False: 0.0, True: 0.0}
+    for _ in range(10):
+        counts = rng.poisson(PhysicsCell(5, 250.0, 2000.0).mean_window()).reshape(60).astype(float)
+        for with_intensity in beyond:
+            keep, scores, _ = _entries_with_mass(cset, counts, with_intensity)
+            weights = np.exp(scores - scores.max())
+            needs = counts.sum() / cset.total_per_mw_sr[keep]  # the intensity each entry needs
+            beyond[with_intensity] += weights[needs > INTENSITY_PRIOR_MW_SR[1]].sum() / weights.sum() / 10
+    assert beyond[False] > 0.1 and beyond[True] < 1e-3
+
+
+#: Per cell label: (bias s, rms s, sd of the squared error s^2) of each variant and the Poisson
+#: 90 % interval's coverage, from run_physics_cell(cset, cell, runs=REFERENCE_RUNS, seed=1000).
+REFERENCE_RUNS = 2000
+PHYSICS_REFERENCES = {
+    "ATM 5, 500 m/s, 1000 m, 50 mW/sr": {
+        "thesis": (0.00010, 0.01413, 0.00068), "thesis_exhaustive": (0.00010, 0.01413, 0.00068),
+        "poisson": (-0.00041, 0.01301, 0.00024), "coverage": 0.9070},
+    "ATM 5, 500 m/s, 2000 m, 50 mW/sr": {
+        "thesis": (0.19688, 0.65842, 1.29055), "thesis_exhaustive": (0.18731, 0.57305, 0.91443),
+        "poisson": (0.25602, 0.42185, 0.32697), "coverage": 0.9380},
+    "ATM 5, 250 m/s, 1000 m, 50 mW/sr": {
+        "thesis": (2.26848, 2.38910, 2.12596), "thesis_exhaustive": (0.00007, 0.02689, 0.01987),
+        "poisson": (0.00055, 0.03246, 0.00292), "coverage": 0.9115},
+    "ATM 5, 250 m/s, 2000 m, 50 mW/sr": {
+        "thesis": (2.11538, 3.06506, 9.65575), "thesis_exhaustive": (0.68772, 1.64669, 5.82551),
+        "poisson": (0.86613, 1.15044, 1.55976), "coverage": 0.8965},
+    "ATM 5, 250 m/s, 1500 m, 50 mW/sr": {
+        "thesis": (1.87087, 2.60405, 6.55079), "thesis_exhaustive": (0.16663, 0.67703, 2.17456),
+        "poisson": (0.22707, 0.50133, 0.86918), "coverage": 0.9435},
+    "ATM 5, 250 m/s, 3000 m, 50 mW/sr": {
+        "thesis": (0.60239, 1.77109, 6.06651), "thesis_exhaustive": (0.92457, 2.18744, 7.46237),
+        "poisson": (1.02672, 1.66119, 3.26201), "coverage": 0.9375},
+    "ATM 5, 750 m/s, 1500 m, 50 mW/sr": {
+        "thesis": (0.00728, 0.09578, 0.11684), "thesis_exhaustive": (0.00728, 0.09578, 0.11684),
+        "poisson": (0.00128, 0.03253, 0.01548), "coverage": 0.9145},
+    "ATM 5, 750 m/s, 3000 m, 50 mW/sr": {
+        "thesis": (0.16398, 0.64685, 0.70197), "thesis_exhaustive": (0.16172, 0.72844, 0.72460),
+        "poisson": (0.34871, 0.45854, 0.22016), "coverage": 0.9370},
+    "ATM 5, 512.3 m/s, 2012.7 m, 50 mW/sr": {
+        "thesis": (0.21835, 0.68925, 1.32464), "thesis_exhaustive": (0.18585, 0.57216, 0.94235),
+        "poisson": (0.22166, 0.37460, 0.27186), "coverage": 0.9465},
+    "O3 25 ppb, V 14 km, rural, 500 m/s, 2000 m, 50 mW/sr": {
+        "thesis": (1.28180, 1.30350, 0.31584), "thesis_exhaustive": (0.82693, 1.16918, 0.61032),
+        "poisson": (0.97904, 1.15395, 0.62787), "coverage": 0.2510},
+}
+#: A representative cut for the default run: near and far at 500 m/s, the low-velocity cell
+#: with the most posterior mass on other atmospheres, and the atmosphere between presets.
+QUICK_CELLS = ["ATM 5, 500 m/s, 1000 m, 50 mW/sr", "ATM 5, 500 m/s, 2000 m, 50 mW/sr",
+               "ATM 5, 250 m/s, 2000 m, 50 mW/sr", "O3 25 ppb, V 14 km, rural, 500 m/s, 2000 m, 50 mW/sr"]
+
+
+def check_physics_cell(cset, label: str, runs: int, seed: int):
+    """Each variant against its reference; Poisson paired against the thesis searches.
+
+    Against the exhaustive search only where the reference has Poisson ahead: at 250 m/s and
+    1000 m the truth is a grid node, which the exhaustive search returns exactly on most draws
+    (rms 0.027 s against the posterior mean's 0.032 s), an advantage no truth off the grid gives.
+    """
+    cell = next(c for c in PHYSICS_CELLS if c.label == label)
+    runs_ = run_physics_cell(cset, cell, runs, seed)
+    reference = PHYSICS_REFERENCES[label]
+    for variant in ("thesis", "thesis_exhaustive", "poisson"):
+        assert_matches_reference(runs_, variant, *reference[variant])
+    assert_poisson_no_worse(runs_, "thesis")  # paired squared errors against the thesis's search
+    if reference["poisson"][1] <= reference["thesis_exhaustive"][1]:
+        assert_poisson_no_worse(runs_, "thesis_exhaustive")  # and against its exhaustive reference
+    assert_coverage(runs_, reference["coverage"], REFERENCE_RUNS)
+
+
+def test_references_cover_every_physics_cell():
+    assert sorted(PHYSICS_REFERENCES) == sorted(c.label for c in PHYSICS_CELLS)
+    assert set(QUICK_CELLS) <= set(PHYSICS_REFERENCES)
+
+
+@pytest.mark.parametrize("label", QUICK_CELLS)
+def test_monte_carlo_on_physics_cells(cset, label):
+    check_physics_cell(cset, label, runs=150, seed=7)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("label", list(PHYSICS_REFERENCES))
+def test_monte_carlo_on_physics_cells_long(cset, label):
+    check_physics_cell(cset, label, runs=1000, seed=8)
+
+
+def check_prior_coverage(cset, draws: int, seed: int):
+    """Truths drawn from the Poisson matcher's prior: its 90 % interval covers 90 % of them."""
+    runs = run_windows(cset, *grid_draws(cset, *prior_entries(cset, draws, seed)), seed)
+    assert_coverage(runs, 0.90)
+
+
+def check_thesis_test_set(cset, draws: int, seed: int):
+    """Over random cases of the thesis test set, the Poisson matcher beats both thesis searches (paired)."""
+    runs = run_windows(cset, *grid_draws(cset, *thesis_test_set_entries(cset, draws, seed)), seed)
+    assert_poisson_no_worse(runs, "thesis", z=-2.0)  # better by at least two standard errors
+    assert_poisson_no_worse(runs, "thesis_exhaustive", z=-2.0)
+
+
+def test_poisson_interval_coverage_over_the_prior(cset):
+    check_prior_coverage(cset, draws=300, seed=41)
+
+
+@pytest.mark.slow
+def test_poisson_interval_coverage_over_the_prior_long(cset):
+    check_prior_coverage(cset, draws=3000, seed=42)
+
+
+def test_poisson_beats_the_thesis_over_the_thesis_test_set(cset):
+    check_thesis_test_set(cset, draws=300, seed=43)
+
+
+@pytest.mark.slow
+def test_poisson_beats_the_thesis_over_the_thesis_test_set_long(cset):
+    check_thesis_test_set(cset, draws=3000, seed=44)
