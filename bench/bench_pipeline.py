@@ -6,7 +6,9 @@ stamp to /uv/window arrival, bag size per second.
 
 Frames are stamped from the clock (stamp_from_clock: the end of integration, before the frame
 is rendered), so latency = arrival of the /uv/window message here minus its frame's stamp: it
-counts rendering, publishing, the ring node and two DDS hops. CPU from /proc/<pid>/stat over
+counts rendering, publishing, the ring node and two DDS hops. The monitor does not subscribe
+to the frames itself (deserializing them in Python would delay its own /uv/window callbacks and
+inflate the latency it measures); the frames that arrived are counted in the bag. CPU from /proc/<pid>/stat over
 the run, as a fraction of one core. Writes bench/results/pipeline.json.
 """
 from __future__ import annotations
@@ -26,7 +28,8 @@ from ament_index_python.packages import get_package_prefix
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_results import machine, write  # noqa: E402
-from tti_msgs.msg import RingSums, UvFrame  # noqa: E402
+from tti_core.bagio import bag_topics  # noqa: E402
+from tti_msgs.msg import RingSums  # noqa: E402
 from tti_ros.conversions import stamp_to_ns  # noqa: E402
 
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
@@ -51,11 +54,10 @@ def main() -> int:
     bag = Path(tempfile.mkdtemp()) / "bag"
     rclpy.init()
     node = rclpy.create_node("bench_monitor")
-    latency_ms, windows, frames_seen = [], [], [0]
+    latency_ms, windows = [], []
     node.create_subscription(RingSums, "/uv/window", lambda m: (
         latency_ms.append((time.time_ns() - stamp_to_ns(m.header.stamp)) * 1e-6), windows.append(m.last_frame_index)),
         1000)
-    node.create_subscription(UvFrame, "/uv/frame", lambda m: frames_seen.__setitem__(0, frames_seen[0] + 1), 100)
     procs = {"record": spawn("tti_bringup", "record", f"output:={bag}", "topics:=[/uv/frame,/uv/rings,/uv/window]"),
              "aoa_rings": spawn("tti_estimator", "aoa_rings")}
     deadline = time.monotonic() + 30
@@ -64,7 +66,7 @@ def main() -> int:
     # a long, slow, bright engagement: a source in view for the whole run
     sim = spawn("tti_sensor_sim", "uv_imager", "intensity_mw_sr:=500.0", "velocity_mps:=20.0",
                 f"start_range_m:={20.0 * opts.seconds + 500.0}", "atmosphere:=1", "stop_range_m:=100.0",
-                f"duration_s:={opts.seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=3")
+                f"duration_s:={opts.seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=2")
     procs["uv_imager"] = sim
     cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
     wall0 = time.monotonic()
@@ -86,7 +88,7 @@ def main() -> int:
     size = sum(f.stat().st_size for f in bag.iterdir())
     lat = np.array(latency_ms)
     results = {
-        "seconds": opts.seconds, "frames_published": n_frames, "frames_received_here": frames_seen[0],
+        "seconds": opts.seconds, "frames_published": n_frames, "frames_in_bag": bag_topics(bag)["/uv/frame"][1],
         "windows_received": len(windows), "dropped_frames": n_frames - len(set(windows)),
         "latency_ms_median": float(np.median(lat)), "latency_ms_p99": float(np.percentile(lat, 99)),
         "cpu_fraction_of_one_core": {name: c / wall for name, c in cpu.items()},

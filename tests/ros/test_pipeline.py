@@ -9,6 +9,8 @@ from pipeline_tools import Collector, close, library_sums, make_node  # noqa: E4
 from rostools import ros_context, spawn, spin_until, stop  # noqa: E402
 from tti_core.scenario import Scenario  # noqa: E402
 from tti_estimator.aoa_rings import AoaRingsNode  # noqa: E402
+from tti_msgs.msg import UvFrame  # noqa: E402
+from tti_ros.conversions import stamp_to_ns  # noqa: E402
 from tti_sensor_sim.uv_imager import UvImagerNode  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -72,3 +74,25 @@ def test_real_time_run_is_the_same_engagement(expected):
     short = SCENARIO.with_values(duration_s=0.195)
     got = run_in_process(short, realtime=True)
     assert got.window == [w for w in expected[0] if w[0] < short.n_frames]
+
+
+def test_clock_stamps_start_when_frame_zero_goes_out():
+    """stamp_from_clock: the wait for subscribers and start_delay_s are not counted in the stamps.
+
+    The imager waits 1.5 s for a subscriber that comes late; frame 0's stamp (the end of its
+    integration) must then be later than the subscriber's arrival, by at most the start delay
+    and one frame, plus scheduling slack of the spin loop (generous: shared machine).
+    """
+    short = SCENARIO.with_values(duration_s=0.095)
+    with ros_context() as ctx:
+        sim = make_node(UvImagerNode, ctx, **scenario_overrides(short, realtime=True, stamp_from_clock=True,
+                                                              wait_for_subscribers=1, start_delay_s=0.2))
+        spin_until(lambda: False, [sim], timeout_s=1.5)
+        probe = rclpy.create_node("collector", context=ctx)
+        stamps = []
+        probe.create_subscription(UvFrame, "/uv/frame", lambda m: stamps.append(stamp_to_ns(m.header.stamp)), 100)
+        subscribed_ns = probe.get_clock().now().nanoseconds
+        assert spin_until(lambda: len(stamps) == short.n_frames, [sim, probe], timeout_s=30)
+        close([sim, probe])
+    assert subscribed_ns + 0.2e9 < stamps[0] < subscribed_ns + 0.2e9 + 0.01e9 + 1.0e9
+    assert stamps == [stamps[0] + k * 10_000_000 for k in range(short.n_frames)]

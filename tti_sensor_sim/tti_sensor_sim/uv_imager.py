@@ -34,7 +34,8 @@ SCENARIO_PARAMS = [Param(f.name, getattr(Scenario(), f.name), DESCRIPTIONS[f.nam
 RUN_PARAMS = [
     Param("scenario_file", "", "scenario YAML file; its keys override the parameters of the same name"),
     Param("realtime", True, "true: one frame per frame period of wall time; false: as fast as possible, with /clock"),
-    Param("stamp_from_clock", False, "stamp frames from the node clock at start instead of start_time_s"),
+    Param("stamp_from_clock", False, "stamp frames from the node clock, frame 0 integrating from when it may go out, "
+          "instead of from start_time_s"),
     Param("wait_for_subscribers", 0, "wait for this many /uv/frame subscribers before the first frame", low=0, high=100),
     Param("wait_timeout_s", 30.0, "longest wait for subscribers before starting anyway", "s", low=0.0, high=3600.0),
     Param("start_delay_s", 0.0, "wait this long after the subscribers matched, before the first frame (lets every "
@@ -52,8 +53,8 @@ class UvImagerNode(Node):
         super().__init__("uv_imager", **node_kwargs)
         self.p = declare_parameters(self, SCENARIO_PARAMS + RUN_PARAMS)
         scenario = self._scenario()
-        start = self.get_clock().now().nanoseconds * 1e-9 if self.p.stamp_from_clock else None
-        self.sim = Simulation(scenario, start_time_s=start)
+        self.sim = Simulation(scenario)
+        self.stamp_offset_ns = 0  # added to the simulation's stamps; with stamp_from_clock set when frame 0 goes out
         self.diag = Diagnostics(self)
         frame_qos = qos.profile("frames", self.p.qos_reliability)
         self.frame_pub = self.create_publisher(UvFrame, "/uv/frame", frame_qos)
@@ -114,14 +115,18 @@ class UvImagerNode(Node):
                 self._matched_at = now
             else:
                 return False
-        return now - self._matched_at >= self.p.start_delay_s
+        if now - self._matched_at < self.p.start_delay_s:
+            return False
+        if self.p.stamp_from_clock:  # frame 0 integrates from now: the wait is not latency
+            self.stamp_offset_ns = self.get_clock().now().nanoseconds - int(round(self.sim.start_time_s * 1e9))
+        return True
 
     def _tick(self) -> None:
         if self.finished or not self._ready():
             return
         k = self.next_frame
         frame = self.sim.frame(k)
-        stamp_ns = int(round(self.sim.frame_end_s(k) * 1e9))
+        stamp_ns = int(round(self.sim.frame_end_s(k) * 1e9)) + self.stamp_offset_ns
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
         self.frame_pub.publish(frame_to_msg(frame.counts, stamp_ns, k, self.sim.scenario.frame_period_s,
