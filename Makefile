@@ -34,5 +34,23 @@ test-all: setup
 demo: setup
 	@scripts/run.sh ros2 run tti_bringup demo $(DEMO_ARGS)
 
+## report: docs/results/ from the campaigns (thesis-small and offgrid, 2 workers, checkpointed in build/eval/SET)
+# The thesis stand-in is thesis-small unless a full thesis campaign is in build/eval/thesis
+# (`tti-eval run --set thesis --workers 2 --checkpoint --out build/eval/thesis`); EVAL_THESIS_SET=NAME
+# picks one. A campaign runs again when its results are older than the sources its numbers come
+# from; the checkpoint then reuses every chunk computed by the same code (runner.code_digest).
+EVAL_DIR := build/eval
+EVAL_THESIS_SET ?= $(if $(wildcard $(EVAL_DIR)/thesis/results.csv),thesis,thesis-small)
+EVAL_WORKERS ?= 2
+EVAL_SOURCES := $(filter-out $(addprefix src/tti_core/evaluation/,cli.py figures.py report.py results.py), \
+	$(shell find src/tti_core -name '*.py' -not -path '*/__pycache__/*'))
+
+report: setup $(EVAL_DIR)/$(EVAL_THESIS_SET)/results.csv $(EVAL_DIR)/offgrid/results.csv
+	@scripts/run.sh tti-eval report --thesis $(EVAL_DIR)/$(EVAL_THESIS_SET) --offgrid $(EVAL_DIR)/offgrid \
+		--bench bench/results/eval.json --out docs/results
+
+$(EVAL_DIR)/%/results.csv: $(EVAL_SOURCES) | setup
+	@scripts/run.sh tti-eval run --set $* --workers $(EVAL_WORKERS) --checkpoint --no-progress --out $(EVAL_DIR)/$*
+
 clean:
 	rm -rf build install log

@@ -33,7 +33,10 @@ def test_report_writes_small_figures_and_a_summary_with_the_thesis_numbers(campa
     for png in out.glob("*.png"):
         assert 0 < png.stat().st_size < MAX_BYTES and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     summary = (out / "summary.md").read_text()
-    assert f"{THESIS_TABLE_4_1[5.0][0]:g} / " in summary  # table 4.1: the thesis's 40.5 beside ours
+    # table 4.1: the thesis's 57 % (50 mW/sr, 250 m/s) beside ours; only the intensities the campaign
+    # holds (thesis-cells: 50 mW/sr), a velocity it lacks (1000 m/s) as n/a, never a NaN
+    assert f"| 50 mW/sr | {THESIS_TABLE_4_1[50.0][0]:g} / " in summary and "| 5 mW/sr |" not in summary
+    assert f"{THESIS_TABLE_4_1[50.0][3]:g} / n/a |" in summary and "nan" not in summary.lower()
     assert all(f"| {THESIS_CF_RMS_S[cell]:g} |" in summary for cell in THESIS_CF_RMS_S)
     assert "3 atmospheres pooled" in summary and "## Off the canonical grid" in summary
     data = json.loads((out / "summary.json").read_text())

@@ -82,3 +82,17 @@ def test_the_full_path_runs_and_flagged_repetitions_get_what_the_nodes_publish()
     draws = Draws(rings=None, window=None, t_s=None, saturated=flags[0], lost=flags[1], aoa_error_rad=None)
     out = as_the_nodes_publish("m", draws, [TtiEstimate("m", Status.OK, tti_s=1.0)] * 3)
     assert [e.status for e in out] == [Status.OK, Status.SATURATED, Status.INSUFFICIENT_DATA]
+
+
+def test_the_joint_estimator_runs_from_the_registry_on_both_streams(capsys):
+    from tti_core.evaluation.estimators import ESTIMATORS
+
+    assert "joint" in ESTIMATORS and "joint" not in DEFAULT_KEYS  # asked for by key, not run by default
+    assert main(["list"]) == 0 and "joint/poisson" in capsys.readouterr().out
+    cases = with_reps(CASES[:2], 3)
+    joint = run(cases, ["joint"], workers=1, progress=False)
+    assert joint.calls == {"joint": 6}
+    for row, bound in zip(joint.rows, joint.bounds):
+        assert (row["estimator"], row["method"], row["stream"], row["reps"]) == ("joint", "joint/poisson", "both", 3)
+        assert row["n_valid"] >= 1 and math.isfinite(row["rms_s"]) and row["rms_s"] < row["tti_s"]
+        assert row["crlb_s"] == bound["crlb_joint_s"]  # held against the bound of both streams' data

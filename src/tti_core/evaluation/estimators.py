@@ -21,6 +21,8 @@ from tti_core.curve_fit_profile import fit_profile
 from tti_core.curve_fit_thesis import METHOD as CF_THESIS
 from tti_core.curve_fit_thesis import fit_thesis
 from tti_core.estimate import TtiEstimate
+from tti_core.joint import METHOD as JOINT
+from tti_core.joint_eval import estimate_joint_draws
 from tti_core.param_match_poisson import METHOD as PM_POISSON
 from tti_core.param_match_poisson import estimate_poisson
 from tti_core.param_match_thesis import METHOD as PM_THESIS
@@ -77,8 +79,11 @@ ESTIMATORS = {e.key: e for e in (
     Estimator("cf-profile", CF_PROFILE, "window", "CF profile likelihood", False, _per_window(fit_profile)),
     Estimator("pm-exhaustive", PM_EXHAUSTIVE, "rings", "PM thesis (exhaustive)", True,
               _per_ring_window(estimate_exhaustive)),
+    Estimator("joint", JOINT, "both", "Joint rings + window", False, estimate_joint_draws),
 )}
-#: What `tti-eval run` runs unless told otherwise: the thesis's two methods and the improved two.
+#: What `tti-eval run` runs unless told otherwise: the thesis's two methods and the improved two
+#: (pm-exhaustive, the thesis's reference, and joint, which runs on the larger repetition count
+#: of a case, are asked for by key).
 DEFAULT_KEYS = ("pm-thesis", "pm-poisson", "cf-thesis", "cf-profile")
 
 

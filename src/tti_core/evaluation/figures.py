@@ -83,10 +83,11 @@ def by_velocity(rows, estimators: dict[str, str], metric: str, ylabel: str, titl
     """Thesis 3.8 / 3.11 / 4.11 / 4.12: metric vs TTI, a panel per velocity, a trace per intensity,
     pooled over all atmospheres; a row of panels per estimator."""
     fig, axes = _grid(len(estimators), len(THESIS_VELOCITIES_MPS), title)
+    present = {r["intensity_mw_sr"] for r in rows}  # a subset of the thesis set: no empty traces
     for i, (key, label) in enumerate(estimators.items()):
         for j, v in enumerate(THESIS_VELOCITIES_MPS):
             ax = axes[i, j]
-            for intensity in THESIS_INTENSITIES_MW_SR:
+            for intensity in [level for level in THESIS_INTENSITIES_MW_SR if level in present]:
                 x, y = curve(select(rows, key, velocity_mps=v, intensity_mw_sr=intensity), metric)
                 ax.plot(x, y, lw=1.2, label=f"{intensity:g} mW/sr")
             _finish(ax, metric, x.max() if x.size else 1.0)
@@ -119,15 +120,16 @@ def by_atmosphere(rows, estimators: dict[str, str], metric: str, ylabel: str, ti
 
 
 def ozone_effect(rows, estimators: dict[str, str], metric: str, ylabel: str, title: str, path: Path) -> Path:
-    """Thesis 3.9 / 3.12: at 500 m/s, 50 mW/sr, all 27 atmospheres against the 18 of low and
-    nominal ozone; a panel per estimator."""
+    """Thesis 3.9 / 3.12: at 500 m/s, 50 mW/sr, all the campaign's atmospheres (27 in the thesis
+    set) against those of low and nominal ozone (18); a panel per estimator."""
     fig, axes = _grid(1, len(estimators), title)
     for i, (key, label) in enumerate(estimators.items()):
         ax = axes[0, i]
         chosen = select(rows, key, velocity_mps=NOMINAL_V_MPS, intensity_mw_sr=NOMINAL_J_MW_SR)
-        for name, subset in (("all atmospheres", chosen),
-                             ("low and nominal ozone", select(chosen, levels={0: {"low", "nominal"}}))):
+        kept = select(chosen, levels={0: {"low", "nominal"}})
+        for name, subset in (("all {} atmospheres", chosen), ("the {} of low and nominal ozone", kept)):
             x, y = curve(subset, metric)
+            name = name.format(len({r["atmosphere"] for r in subset}))
             ax.plot(x, y, lw=1.2, label=name)
         _finish(ax, metric, x.max() if x.size else 1.0)
         ax.set_title(label, fontsize=8)

@@ -11,7 +11,9 @@ default (distributed.nanny.pre-spawn-environ). Across machines with other CPUs, 
 still differ in the last bits. Estimator time is measured per chunk and reported apart from the results, which
 hold no timing and so are byte-identical on a rerun. With a checkpoint directory every finished
 chunk is saved there, and a rerun of the same campaign (same cases, estimators and path) loads
-the saved chunks instead of computing them again: a long campaign survives an interruption.
+the saved chunks instead of computing them again: a long campaign survives an interruption. A
+saved chunk is only reused by the same code and physics (code_digest: the tti_core sources but
+the report's, and the physics hash), so chunks saved before an estimator changed are recomputed.
 """
 from __future__ import annotations
 
@@ -185,13 +187,32 @@ def run(cases: Sequence[Case], keys: Sequence[str], path: str = "fast", workers:
     return _collect(results, time.perf_counter() - start, workers, len(parts) - len(todo))
 
 
+#: Modules of the evaluation package that only read or present results: editing them keeps checkpoints.
+_REPORT_ONLY = ("cli.py", "figures.py", "report.py", "results.py")
+
+
+def code_digest() -> str:
+    """SHA-256 of what a chunk's numbers depend on besides its cases: every tti_core source file
+    (the report's modules excepted) and the physics behind the tables (scattering_tables.physics_hash)."""
+    from tti_core.scattering_tables import physics_hash
+
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256(physics_hash().encode())
+    for source in sorted(package.rglob("*.py")):
+        relative = source.relative_to(package)
+        if relative.parts[0] == "evaluation" and relative.name in _REPORT_ONLY:
+            continue
+        digest.update(str(relative).encode() + b"\0" + source.read_bytes())
+    return digest.hexdigest()
+
+
 class _Checkpoint:
-    """Finished chunks as pickles named by a digest of (chunk cases, estimators, path)."""
+    """Finished chunks as pickles named by a digest of (chunk cases, estimators, path, code_digest)."""
 
     def __init__(self, directory: Path, keys: Sequence[str], path: str):
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
-        self.tag = repr((tuple(keys), path))
+        self.tag = repr((tuple(keys), path, code_digest()))
 
     def _file(self, part) -> Path:
         digest = hashlib.sha256((self.tag + repr(part)).encode()).hexdigest()[:24]
