@@ -13,6 +13,7 @@ import numpy as np
 from tti_core.atmosphere import preset_number
 from tti_core.engagement import Engagement
 from tti_core.imager import Frame, Imager
+from tti_core.scattering_tables import table_for
 from tti_core.scenario import Scenario
 
 
@@ -33,6 +34,11 @@ class Simulation:
         self.scenario = scenario
         self.start_time_s = scenario.start_time_s if start_time_s is None else float(start_time_s)
         self.atmosphere = scenario.make_atmosphere()
+        reach_m = table_for(self.atmosphere).max_range_m
+        if scenario.start_range_m_effective > reach_m:
+            raise ValueError(f"start range {scenario.start_range_m_effective:g} m is beyond this atmosphere's "
+                             f"scattering table: accepted start_range_m <= {reach_m:g} m (lower start_range_m, "
+                             "start_tti_s or velocity_mps, or raise visibility_km)")
         self.atmosphere_index = preset_number(self.atmosphere) or 0
         self.imager = Imager(n_pixels=scenario.n_pixels, frame_period_s=scenario.frame_period_s,
                              psf_sigma_px=scenario.psf_sigma_px, dark_cps=scenario.dark_counts_per_pixel_s,

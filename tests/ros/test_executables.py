@@ -89,14 +89,21 @@ def test_starts_is_visible_and_stops_on_sigint(package, name, tmp_path, recorded
     assert code == 0, f"{package}/{name} exited {code} on SIGINT:\n{err}"
 
 
-def test_refused_parameter_exits_with_one_line(tmp_path):
+@pytest.mark.parametrize("package, name, params, words", [
+    ("tti_bringup", "record", ["output:={existing}"], ("output", "exists already")),
+    # 12.6 km is beyond ATM 1's scattering table (5 km visibility): refused at start, not in the first frame
+    ("tti_sensor_sim", "uv_imager", ["atmosphere:=1", "velocity_mps:=20.0", "start_range_m:=12600.0"],
+     ("start_range_m", "10000 m")),
+])
+def test_refused_parameter_exits_with_one_line(tmp_path, package, name, params, words):
     existing = tmp_path / "exists"
     existing.mkdir()
-    proc = subprocess.run([str(executable("tti_bringup", "record")), "--ros-args", "-p", f"output:={existing}"],
+    args = [a for p in params for a in ("-p", p.format(existing=existing))]
+    proc = subprocess.run([str(executable(package, name)), "--ros-args", *args],
                           capture_output=True, text=True, timeout=30, env=dict(os.environ))
     assert proc.returncode == 2
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and "output" in lines[0] and "exists already" in lines[0], proc.stderr
+    assert len(lines) == 1 and all(w in lines[0] for w in words), proc.stderr
 
 
 PUBLISHER = """

@@ -54,10 +54,11 @@ def soak(seconds: float, tmp_path):
         while time.monotonic() < deadline and not (node.count_subscribers("/uv/frame") >= 2 and
                                                    node.count_publishers("/tti/fusion/estimate")):
             executor.spin_once(timeout_sec=0.1)
-        # a slow, bright engagement keeps a source in view for the whole run
-        procs["uv_imager"] = spawn("tti_sensor_sim", "uv_imager", "-p", "intensity_mw_sr:=500.0",
-                                   "-p", "velocity_mps:=20.0", "-p", f"start_range_m:={20.0 * seconds + 600.0}",
-                                   "-p", "atmosphere:=1", "-p", f"duration_s:={seconds - 0.005}",
+        # a slow, bright engagement in clear air keeps a source in view for the whole run: from
+        # 6600 m (10 minutes; ATM 7's scattering table reaches 10 km) to 600 m, unsaturated
+        procs["uv_imager"] = spawn("tti_sensor_sim", "uv_imager", "-p", "intensity_mw_sr:=1000.0",
+                                   "-p", "velocity_mps:=10.0", "-p", f"start_range_m:={10.0 * seconds + 600.0}",
+                                   "-p", "atmosphere:=7", "-p", f"duration_s:={seconds - 0.005}",
                                    "-p", "wait_for_subscribers:=2", "-p", "start_delay_s:=1.0")
         samples["uv_imager"] = []
         next_sample = time.monotonic()

@@ -53,7 +53,10 @@ class UvImagerNode(Node):
         super().__init__("uv_imager", **node_kwargs)
         self.p = declare_parameters(self, SCENARIO_PARAMS + RUN_PARAMS)
         scenario = self._scenario()
-        self.sim = Simulation(scenario)
+        try:
+            self.sim = Simulation(scenario)
+        except ValueError as err:
+            raise ParameterError(f"scenario refused: {err}") from None
         self.stamp_offset_ns = 0  # added to the simulation's stamps; with stamp_from_clock set when frame 0 goes out
         self.diag = Diagnostics(self)
         frame_qos = qos.profile("frames", self.p.qos_reliability)
