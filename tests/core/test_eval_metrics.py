@@ -25,6 +25,7 @@ def test_case_metrics_of_known_repetitions():
     assert m["rms_s"] == pytest.approx(np.sqrt(np.mean(errors**2)))
     assert m["within_20pct"] == pytest.approx(3 / 5)  # 2.5 is 25 % off, the diverged run counts as a miss
     assert m["at_bound_fraction"] == pytest.approx(1 / 5)
+    assert (m["n_interior"], m["rms_interior_s"]) == (3, pytest.approx(np.sqrt(np.mean(errors[[0, 1, 3]] ** 2))))
     assert (m["n_interval"], m["coverage"]) == (3, pytest.approx(2 / 3))  # 2.1..2.6 misses the truth
     assert m["median_interval_width_s"] == pytest.approx(1.0) and m["mean_confidence"] == pytest.approx(0.6)
     assert m["statuses"] == "AT_BOUND:1 DIVERGED:1 OK:3"
@@ -42,12 +43,15 @@ def test_pooling_equals_the_metrics_of_all_repetitions_together():
     truth = 3.0
     per_case, everything = [], []
     for n in (7, 12, 5):
-        reps = [estimate(truth + e, truth + e - 1.0, truth + e + w, se=w) if e < 1.5 else TtiEstimate("test", Status.DIVERGED)
+        reps = [estimate(truth + e, truth + e - 1.0, truth + e + w, se=w, status=Status.AT_BOUND if e < -0.5 else Status.OK)
+                if e < 1.5 else TtiEstimate("test", Status.DIVERGED)
                 for e, w in zip(rng.normal(0.2, 0.8, n), rng.uniform(0.5, 2.0, n))]
         per_case.append({**case_metrics(reps, truth), "tti_s": truth, "crlb_s": 0.5})
         everything += reps
     pooled, direct = pool(per_case), case_metrics(everything, truth)
-    for key in ("valid_fraction", "mean_tti_s", "bias_s", "rms_s", "within_20pct", "coverage", "zms"):
+    assert 0 < direct["at_bound_fraction"] < 1
+    for key in ("valid_fraction", "mean_tti_s", "bias_s", "rms_s", "within_20pct", "coverage", "zms",
+                "at_bound_fraction", "rms_interior_s"):
         assert pooled[key] == pytest.approx(direct[key], rel=1e-12), key
     assert pooled["n_interval"] == direct["n_interval"] and pooled["cases"] == 3
     low, high = pooled["coverage_band"]

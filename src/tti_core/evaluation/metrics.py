@@ -3,6 +3,8 @@
 Per case (DESIGN 8, issue 7): the fraction of repetitions with an estimate (TtiEstimate.valid;
 the thesis's "fraction converged"), and over those: mean estimate, bias, rms error, the fraction
 within 20 % of the true TTI (the thesis's 5.2.3 rule of thumb, counted over all repetitions),
+the fraction at a search bound (status AT_BOUND: the data bound TTI from one side only) and the
+rms of the estimates not at a bound,
 interval coverage and median width (over valid estimates that carry an interval), the mean
 squared z-score (tti - truth) / standard_error (ZMS, estimation-notes 4: about 1 when the
 reported standard errors are right) and the mean confidence. Every per-case number that pooling needs is kept (counts, means, mean squares), so
@@ -22,8 +24,8 @@ from tti_core.estimate import TtiEstimate
 
 RULE_OF_THUMB = 0.2  # thesis 5.2.3: rms error under 20 % of TTI
 METRICS = ("reps", "n_valid", "valid_fraction", "mean_tti_s", "bias_s", "rms_s", "sd_s", "median_abs_error_s",
-           "within_20pct", "at_bound_fraction", "n_interval", "interval_level", "coverage", "median_interval_width_s",
-           "n_se", "zms", "mean_confidence", "statuses")
+           "within_20pct", "at_bound_fraction", "n_interior", "rms_interior_s", "n_interval", "interval_level",
+           "coverage", "median_interval_width_s", "n_se", "zms", "mean_confidence", "statuses")
 
 
 def case_metrics(estimates: Sequence[TtiEstimate], tti_s: float) -> dict:
@@ -38,6 +40,7 @@ def case_metrics(estimates: Sequence[TtiEstimate], tti_s: float) -> dict:
     confidence = np.array([e.confidence for e in valid if math.isfinite(e.confidence)])
     z = np.array([(e.tti_s - tti_s) / e.standard_error_s for e in valid
                   if math.isfinite(e.standard_error_s) and e.standard_error_s > 0])
+    interior = np.array([e.tti_s - tti_s for e in valid if e.status.name != "AT_BOUND"])
     statuses = Counter(e.status.name for e in estimates)
     return {
         "reps": len(estimates),
@@ -50,6 +53,8 @@ def case_metrics(estimates: Sequence[TtiEstimate], tti_s: float) -> dict:
         "median_abs_error_s": float(np.median(np.abs(error))) if n else math.nan,
         "within_20pct": float(np.count_nonzero(np.abs(error) <= RULE_OF_THUMB * tti_s)) / len(estimates),
         "at_bound_fraction": sum(e.status.name == "AT_BOUND" for e in valid) / len(estimates),
+        "n_interior": int(interior.size),
+        "rms_interior_s": float(np.sqrt(np.mean(interior**2))) if interior.size else math.nan,
         "n_interval": len(with_interval),
         "interval_level": float(np.mean([e.interval_level for e in with_interval])) if with_interval else math.nan,
         "coverage": float(np.mean((lower <= tti_s) & (tti_s <= upper))) if with_interval else math.nan,
@@ -90,6 +95,9 @@ def pool(rows: Iterable[dict]) -> dict:
         "bias_s": _weighted_mean(get("bias_s"), n_valid),
         "rms_s": math.sqrt(_weighted_mean(get("rms_s") ** 2, n_valid)) if n_valid.sum() else math.nan,
         "within_20pct": _weighted_mean(get("within_20pct"), reps),
+        "at_bound_fraction": _weighted_mean(get("at_bound_fraction"), reps),
+        "rms_interior_s": math.sqrt(_weighted_mean(get("rms_interior_s") ** 2, get("n_interior")))
+        if get("n_interior").sum() else math.nan,
         "n_interval": int(n_interval.sum()),
         "coverage": float(hits.sum() / n_interval.sum()) if n_interval.sum() else math.nan,
         "coverage_band": coverage_band(int(hits.sum()), int(n_interval.sum())),

@@ -59,7 +59,8 @@ def headline(rows) -> list[dict]:
         cells = [pool(m) for m in group(members, "velocity_mps", "intensity_mw_sr", "range_m").values()]
         tti = [m[0]["tti_s"] for m in group(members, "velocity_mps", "intensity_mw_sr", "range_m").values()]
         meets = np.mean([c["rms_s"] < RULE_OF_THUMB * t for c, t in zip(cells, tti)])
-        out.append({"estimator": key, **{k: p[k] for k in ("cases", "valid_fraction", "rms_s", "median_rms_over_crlb",
+        out.append({"estimator": key, **{k: p[k] for k in ("cases", "valid_fraction", "rms_s", "at_bound_fraction",
+                                                          "rms_interior_s", "median_rms_over_crlb",
                                                           "coverage", "coverage_band", "zms", "mean_confidence",
                                                           "median_interval_width_s")},
                     "cells_meeting_20pct_rule": float(meets)})
@@ -209,9 +210,10 @@ def bench_lines(bench: dict) -> list[str]:
 
 def headline_table(rows) -> list[str]:
     """The headline (per estimator over a whole set) as a markdown table."""
-    return _table(["estimator", "availability", "rms (s)", "rms/CRLB", "20 % rule", "coverage", "ZMS",
-                   "mean confidence"],
-                  [[h["estimator"], f"{h['valid_fraction']:.1%}", _fmt(h["rms_s"]), _fmt(h["median_rms_over_crlb"]),
+    return _table(["estimator", "availability", "rms (s)", "at a bound", "rms not at a bound (s)", "rms/CRLB",
+                   "20 % rule", "coverage", "ZMS", "mean confidence"],
+                  [[h["estimator"], f"{h['valid_fraction']:.1%}", _fmt(h["rms_s"]), f"{h['at_bound_fraction']:.1%}",
+                    _fmt(h["rms_interior_s"]), _fmt(h["median_rms_over_crlb"]),
                     f"{h['cells_meeting_20pct_rule']:.0%}",
                     f"{h['coverage']:.1%} [{h['coverage_band'][0]:.1%}, {h['coverage_band'][1]:.1%}]"
                     if math.isfinite(h["coverage"]) else "no intervals", _fmt(h["zms"]), _fmt(h["mean_confidence"])]
@@ -262,6 +264,8 @@ def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreem
         lines += bench_lines(bench)
     lines += ["## Headline (whole set)", "",
               "Availability: fraction of repetitions with an estimate. rms pooled over all estimates; "
+              "at a bound: fraction of repetitions whose estimate is a search bound (status AT_BOUND: the "
+              "data bound TTI from one side only, and the interval says so), with the rms of the others beside; "
               "rms/CRLB: median over cases of rms over the bound of the estimator's own data (rings, "
               f"window, or both for the joint estimator), atmosphere known. Coverage: of the {INTERVAL_LEVEL:.0%} intervals, with its exact 95 % band. "
               "ZMS: mean squared (error / reported standard error), 1 when the standard errors are right. "

@@ -27,7 +27,7 @@ ROW_COLUMNS = CASE_COLUMNS + ("estimator", "method", "stream", "path") + METRICS
                                                                                       "rms_over_crlb")
 BOUND_COLUMNS = CASE_COLUMNS + tuple(f"crlb_{s}{n}_s" for n in ("", "_atm") for s in ("rings", "window", "joint"))
 TEXT_COLUMNS = {"case", "arena", "estimator", "method", "stream", "path", "statuses"}
-INT_COLUMNS = {"index", "atmosphere", "reps_rings", "reps_window", "seed", "reps", "n_valid", "n_interval", "n_se"}
+INT_COLUMNS = {"index", "atmosphere", "reps_rings", "reps_window", "seed", "reps", "n_valid", "n_interior", "n_interval", "n_se"}
 
 
 def _cell(value):
