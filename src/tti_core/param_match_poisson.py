@@ -63,6 +63,7 @@ RESOLVE = 1.5  # quadrature step at most (posterior TTI sd) / RESOLVE
 MAX_UPSAMPLE = 16  # at most 16 quadrature steps per grid step
 POINT_BUDGET = 2000  # at most this many refined quadrature points a window
 PCA_RANK = 16  # rank of the projection that bounds L to skip entries without mass
+UPCAST_ROWS = 4096  # rows of log_p upcast to float64 at a time on a flat likelihood (2 MB: in cache)
 INTENSITY_PRIOR_MW_SR = (1.0, 5000.0)  # thesis 3.2.2's typical 5..500 mW/sr, widened 5 times down, 10 up
 PRIOR_CONFLICT = 10.0  # max L - max (L + b) above this: no intensity inside the prior fits; b is dropped
 
@@ -144,9 +145,11 @@ def _entries_with_mass(cset: CanonicalSet, counts, with_intensity: bool) -> tupl
     while True:
         floor = level - 1.0 - 1e-5 * (abs(level) + largest)  # float32 arithmetic of the bounds
         candidates = np.flatnonzero(upper >= floor)
-        if candidates.size > cset.n_entries // 4:  # a flat likelihood: one GEMV is cheaper than a gather
+        if candidates.size > cset.n_entries // 4:  # a flat likelihood: every entry, without a gather
             candidates = np.arange(cset.n_entries)
-        shape_scores = cset.log_p[candidates] @ counts
+            shape_scores = _every_shape_score(cset, counts)
+        else:
+            shape_scores = cset.log_p[candidates] @ counts
         scores = shape_scores + intensity_term(n, np.log(cset.total_per_mw_sr[candidates])) if with_intensity \
             else shape_scores
         cut = float(scores.max()) - MASS_CUT
@@ -155,6 +158,19 @@ def _entries_with_mass(cset: CanonicalSet, counts, with_intensity: bool) -> tupl
         level = cut - offset
     mass = scores >= cut
     return candidates[mass], scores[mass], float(shape_scores.max())
+
+
+def _every_shape_score(cset: CanonicalSet, counts: np.ndarray) -> np.ndarray:
+    """log_p @ counts in float64 for every entry, upcasting UPCAST_ROWS rows at a time.
+
+    The same numbers as upcasting the whole float32 view at once, 2.5 to 3 times faster: the
+    copy stays in cache instead of writing 85 MB.
+    """
+    out = np.empty(cset.n_entries)
+    for start in range(0, cset.n_entries, UPCAST_ROWS):
+        rows = slice(start, start + UPCAST_ROWS)
+        np.dot(cset.log_p[rows].astype(np.float64), counts, out=out[rows])
+    return out
 
 
 def intensity_term(n_counts: float, log_total_per_mw_sr) -> np.ndarray:

@@ -87,3 +87,12 @@ def test_estimators_by_method_name():
         assert estimate(window, method, toy_set()).method == method
     with pytest.raises(ValueError, match="method = 'curve_fit' is not accepted"):
         estimate(window, "curve_fit", toy_set())
+
+
+def test_every_shape_score_equals_one_upcast_gemv():
+    """The chunked float64 scores of a flat likelihood are those of upcasting the whole view."""
+    from tti_core.param_match_poisson import UPCAST_ROWS, _every_shape_score
+    cset = toy_set()
+    assert cset.n_entries > 2 * UPCAST_ROWS
+    counts = np.random.default_rng(21).poisson(2.0, 60).astype(float)
+    np.testing.assert_array_equal(_every_shape_score(cset, counts), cset.log_p.astype(np.float64) @ counts)

@@ -78,7 +78,10 @@ def soak(seconds: float, tmp_path):
     return frames, windows, estimates, samples, codes
 
 
-@pytest.mark.parametrize("seconds", [pytest.param(20.0, id="20s"), pytest.param(600.0, id="10min", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("seconds", [
+    pytest.param(20.0, id="20s"),
+    pytest.param(600.0, id="10min", marks=[pytest.mark.slow, pytest.mark.timeout(1200)]),  # beyond pytest.ini's 600 s
+])
 def test_soak_no_drops_memory_bounded(seconds, tmp_path):
     frames, windows, estimates, samples, codes = soak(seconds, tmp_path)
     assert set(codes.values()) == {0}, codes
