@@ -30,6 +30,9 @@ from tti_ros.diagnostics import Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, ParameterError, declare_parameters
 
+#: Real time: at most this many overdue frames published in one timer tick (a 1 s stall), so that
+#: catching up never blocks the executor for long.
+MAX_CATCH_UP_FRAMES = 100
 SCENARIO_PARAMS = [Param(f.name, getattr(Scenario(), f.name), DESCRIPTIONS[f.name]) for f in fields(Scenario)]
 RUN_PARAMS = [
     Param("scenario_file", "", "scenario YAML file; its keys override the parameters of the same name"),
@@ -71,6 +74,7 @@ class UvImagerNode(Node):
         self.finished = False
         self._wait_started = time.monotonic()
         self._matched_at = None
+        self._started_ns = None  # clock time when frame 0 began integrating
         self._stalled_since = None
         period = scenario.frame_period_s if self.p.realtime else 0.0
         self.timer = self.create_timer(period, self._tick)
@@ -93,7 +97,7 @@ class UvImagerNode(Node):
 
     def _ready(self) -> bool:
         """Whether the next frame may go out: subscribers present, downstream keeping up."""
-        if self.next_frame == 0 and not self._start_allowed():
+        if self._started_ns is None and not self._start_allowed():
             return False
         if not self.pacing or self.count_publishers("/uv/window") == 0:
             return True
@@ -120,13 +124,26 @@ class UvImagerNode(Node):
                 return False
         if now - self._matched_at < self.p.start_delay_s:
             return False
+        self._started_ns = self.get_clock().now().nanoseconds
         if self.p.stamp_from_clock:  # frame 0 integrates from now: the wait is not latency
-            self.stamp_offset_ns = self.get_clock().now().nanoseconds - int(round(self.sim.start_time_s * 1e9))
+            self.stamp_offset_ns = self._started_ns - int(round(self.sim.start_time_s * 1e9))
         return True
 
     def _tick(self) -> None:
         if self.finished or not self._ready():
             return
+        if not self.p.realtime:
+            self._publish_next()
+            return
+        # real time: every frame whose integration has ended goes out, so a slow first frame (tables
+        # built on first use) or a stall is caught up instead of delaying every later frame
+        period_ns = int(round(self.sim.scenario.frame_period_s * 1e9))
+        due = min(self.sim.n_frames, (self.get_clock().now().nanoseconds - self._started_ns) // period_ns)
+        for _ in range(min(due - self.next_frame, MAX_CATCH_UP_FRAMES)):
+            self._publish_next()
+
+    def _publish_next(self) -> None:
+        """Render, stamp and publish the next frame and its truth."""
         k = self.next_frame
         frame = self.sim.frame(k)
         stamp_ns = int(round(self.sim.frame_end_s(k) * 1e9)) + self.stamp_offset_ns
