@@ -42,6 +42,7 @@ demo: setup
 EVAL_DIR := build/eval
 EVAL_THESIS_SET ?= $(if $(wildcard $(EVAL_DIR)/thesis/results.csv),thesis,thesis-small)
 EVAL_WORKERS ?= 2
+EVAL_ESTIMATORS ?= pm-thesis,pm-poisson,cf-thesis,cf-profile,joint
 EVAL_SOURCES := $(filter-out $(addprefix src/tti_core/evaluation/,cli.py figures.py report.py results.py), \
 	$(shell find src/tti_core -name '*.py' -not -path '*/__pycache__/*'))
 
@@ -50,7 +51,14 @@ report: setup $(EVAL_DIR)/$(EVAL_THESIS_SET)/results.csv $(EVAL_DIR)/offgrid/res
 		--bench bench/results/eval.json --out docs/results
 
 $(EVAL_DIR)/%/results.csv: $(EVAL_SOURCES) | setup
-	@scripts/run.sh tti-eval run --set $* --workers $(EVAL_WORKERS) --checkpoint --no-progress --out $(EVAL_DIR)/$*
+	@scripts/run.sh tti-eval run --set $* --estimators $(EVAL_ESTIMATORS) --workers $(EVAL_WORKERS) --checkpoint \
+		--no-progress --out $(EVAL_DIR)/$*
+
+## bench: the latency, throughput and memory benchmarks; each writes bench/results/NAME.json
+## (kernel generation, bench_tables.py, and the campaign cost, bench_eval.py, are run by hand)
+BENCHES ?= bench_render bench_param_match bench_curve_fit bench_joint_tracker bench_pipeline
+bench: setup
+	@for b in $(BENCHES); do echo "== $$b"; scripts/run.sh python bench/$$b.py || exit 1; done
 
 clean:
 	rm -rf build install log

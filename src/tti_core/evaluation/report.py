@@ -67,15 +67,15 @@ def headline(rows) -> list[dict]:
     return out
 
 
-def paired_wins(rows, improved: str, thesis: str) -> float:
-    """Share of (v, J, R) cells (pooled over atmospheres) where improved has the lower rms."""
-    cells = group([r for r in rows if r["estimator"] in (improved, thesis)], "velocity_mps", "intensity_mw_sr",
-                  "range_m")
+def paired_wins(rows, improved: str, *rivals: str) -> float:
+    """Share of (v, J, R) cells (pooled over atmospheres) where improved has a lower rms than every rival."""
+    keys = (improved,) + rivals
+    cells = group([r for r in rows if r["estimator"] in keys], "velocity_mps", "intensity_mw_sr", "range_m")
     wins = []
     for members in cells.values():
-        rms = {k: pool([m for m in members if m["estimator"] == k])["rms_s"] for k in (improved, thesis)}
+        rms = {k: pool([m for m in members if m["estimator"] == k])["rms_s"] for k in keys}
         if all(math.isfinite(v) for v in rms.values()):
-            wins.append(rms[improved] < rms[thesis])
+            wins.append(all(rms[improved] < rms[k] for k in rivals))
     return float(np.mean(wins)) if wins else math.nan
 
 
@@ -223,11 +223,13 @@ def headline_table(rows) -> list[str]:
 def win_lines(rows, cells: str) -> list[str]:
     """The paired win share of each improved estimator over the thesis one of its stream, as bullets."""
     lines = []
-    for improved, thesis, note in (("pm-poisson", "pm-thesis", ""),
-                                   ("cf-profile", "cf-thesis", " (`cf-thesis` over its converged runs only)")):
-        share = paired_wins(rows, improved, thesis)
+    for improved, rivals, note in (("pm-poisson", ("pm-thesis",), ""),
+                                   ("cf-profile", ("cf-thesis",), " (`cf-thesis` over its converged runs only)"),
+                                   ("joint", ("pm-poisson", "cf-profile"), "")):
+        share = paired_wins(rows, improved, *rivals)
         if math.isfinite(share):
-            lines.append(f"- `{improved}` has a lower pooled rms than `{thesis}` on {share:.0%} of the {cells}{note}.")
+            than = " and ".join(f"`{r}`" for r in rivals)
+            lines.append(f"- `{improved}` has a lower pooled rms than {than} on {share:.0%} of the {cells}{note}.")
     return lines
 
 
