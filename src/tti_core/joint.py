@@ -13,10 +13,12 @@ bin. That multinomial term is dropped: for a smooth growth its Fisher informatio
 order (bin / window)^2 = 1/400 of the between-bin information; the bound without it is 0.03 to
 0.18 % above the bound with it on the thesis cells (bench/bench_joint_tracker.py).
 
-Likelihood. The means are J h_i(atm, T, v) with h from the time-warped annulus tables. With the
-scale prior 1/J the intensity integrates out exactly, leaving the multinomial log-likelihood
-sum_i n_i ln p_i, p = h / sum h, over the 80 cells (20 bins x 4 annuli); the same expression is
-the profile likelihood in J.
+Likelihood. The means are J h_i(atm, T, v) with h from the time-warped annulus tables. Profiled
+in J > 0 this leaves the multinomial log-likelihood sum_i n_i ln p_i, p = h / sum h, over the 80
+cells (20 bins x 4 annuli). J is held to param_match/poisson's prior range
+(INTENSITY_PRIOR_MW_SR, 1 to 5000 mW/sr) by the same term b of the total (its docstring): far
+aliases in clearer, high-ozone air that match the shapes but need a source of several W/sr lose
+their mass. A total that no J in the range explains drops b (AT_BOUND, said in the message).
 
 Atmosphere: marginalized over the 27 thesis atmospheres (uniform prior), not interpolated
 between them: the data pin the template shape, not ozone, visibility and arena apart, and the
@@ -44,6 +46,7 @@ from scipy.special import xlogy
 from .estimate import ConfidenceKind, Status, TtiEstimate, invalid
 from .joint_model import P_FLOOR, JointModel, default_model
 from .joint_posterior import Cells, posterior_cells, tti_summary
+from .param_match_poisson import INTENSITY_PRIOR_MW_SR
 from .param_match_window import window_counts
 
 METHOD = "joint/poisson"
@@ -141,8 +144,12 @@ def estimate_joint(rings, window, model: JointModel | None = None) -> TtiEstimat
     if counts.sum() <= 0:
         return invalid(METHOD, Status.NO_SIGNAL, "no counts in the usable streams: nothing to estimate"
                        + (f" ({fault})" if fault else ""))
-    cells, scored = posterior_cells(model, mode, counts)
+    cells, scored, intensity = posterior_cells(model, mode, counts)
     estimate = summarize(model, mode, counts, cells, scored)
+    if not intensity:
+        estimate = replace(estimate, status=Status.AT_BOUND,
+                           message=f"the total needs an intensity outside the prior {INTENSITY_PRIOR_MW_SR} mW/sr: "
+                                   "matched on the shapes alone")
     if fault:
         estimate = replace(estimate, status=Status.STREAM_FAULT, message=fault)
     return estimate.with_compute_time(time.perf_counter() - start)

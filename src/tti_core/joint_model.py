@@ -198,7 +198,8 @@ class JointModel:
         return x, y
 
     def coarse(self, mode: str):
-        """(atm, ln T, ln v, log p float32, max |log p| per cell) of the coarse lattice (built on first use)."""
+        """(atm, ln T, ln v, log p float32, max |log p| per cell, ln sum h per point) of the coarse
+        lattice (built on first use)."""
         if mode not in self._coarse:
             nx = int(np.ceil((self.log_range_bounds[1] - self.log_velocity_bounds[0] - self.origin[0])
                              / self.steps[0])) + 1
@@ -210,8 +211,9 @@ class JointModel:
             x, y = np.tile(x.ravel()[inside], k), np.tile(y.ravel()[inside], k)
             atm = np.repeat(np.arange(k), inside.sum())
             h = self.templates(mode, atm, x, y)
-            log_p = np.log(np.maximum(h / h.sum(axis=1, keepdims=True), P_FLOOR)).astype(np.float32)
-            self._coarse[mode] = (atm, x, y, log_p, np.abs(log_p).max(axis=0).astype(float))
+            total = h.sum(axis=1)
+            log_p = np.log(np.maximum(h / total[:, None], P_FLOOR)).astype(np.float32)
+            self._coarse[mode] = (atm, x, y, log_p, np.abs(log_p).max(axis=0).astype(float), np.log(total))
         return self._coarse[mode]
 
 

@@ -27,6 +27,7 @@ from functools import cached_property
 import numpy as np
 
 from .joint_model import P_FLOOR, JointModel
+from .param_match_poisson import PRIOR_CONFLICT, intensity_term
 
 MASS_CUT = 12.0  # points below max log posterior - 12 carry < 1e-5 of the mode's mass
 #: Lattice steps at most sd / RESOLVE: ln T finely (its marginal is read as a piecewise density,
@@ -69,15 +70,19 @@ class Cells:
         return w / w.sum()
 
 
-def log_likelihood(counts: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """sum n ln p per row, p = h / sum h floored: the multinomial log-likelihood (1/J prior or profile)."""
-    p = np.maximum(h / h.sum(axis=1, keepdims=True), P_FLOOR)
-    return np.log(p) @ counts
+def log_likelihood(counts: np.ndarray, h: np.ndarray, intensity: bool = True) -> np.ndarray:
+    """sum n ln p per row, p = h / sum h floored: the multinomial log-likelihood (the profile in J),
+    plus, with intensity, the term b of the total with J held to its prior's range
+    (param_match_poisson.intensity_term: 0 where a J inside the range explains the total)."""
+    total = h.sum(axis=1)
+    p = np.maximum(h / total[:, None], P_FLOOR)
+    shape = np.log(p) @ counts
+    return shape + intensity_term(float(counts.sum()), np.log(total)) if intensity else shape
 
 
-def _score(model: JointModel, mode: str, counts, atm, x, y) -> np.ndarray:
+def _score(model: JointModel, mode: str, counts, atm, x, y, intensity: bool) -> np.ndarray:
     """Exact log posterior at the points."""
-    return log_likelihood(counts, model.templates(mode, atm, x, y)) + x + 2.0 * y
+    return log_likelihood(counts, model.templates(mode, atm, x, y), intensity) + x + 2.0 * y
 
 
 def _axis_slacks(x, y, score, hx: float, hy: float) -> tuple[float, float]:
@@ -98,7 +103,7 @@ def _spread(cells: Cells) -> tuple[float, float]:
     return tuple(math.sqrt(max(float(w @ (c - w @ c) ** 2), 0.0)) for c in (cells.x, cells.y))
 
 
-def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
+def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y, intensity: bool):
     """Per atmosphere: the log-posterior peak near (x, y), its covariance (inverse of -Hessian) and
     the Laplace evidence; atmospheres whose evidence falls below the best by more than
     MASS_CUT + NEWTON_MARGIN are dropped as the steps go (returned arrays: the survivors).
@@ -111,7 +116,7 @@ def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
     for _ in range(NEWTON_STEPS):
         px = x[:, None] + a[:, None] * _STENCIL[:, 0]
         py = y[:, None] + b[:, None] * _STENCIL[:, 1]
-        f = _score(model, mode, counts, np.repeat(atm, 9), px.ravel(), py.ravel()).reshape(-1, 9)
+        f = _score(model, mode, counts, np.repeat(atm, 9), px.ravel(), py.ravel(), intensity).reshape(-1, 9)
         gx, gy = (f[:, 1] - f[:, 2]) / (2 * a), (f[:, 3] - f[:, 4]) / (2 * b)
         hxx, hyy = (f[:, 1] - 2 * f[:, 0] + f[:, 2]) / a**2, (f[:, 3] - 2 * f[:, 0] + f[:, 4]) / b**2
         hxy = (f[:, 5] - f[:, 6] - f[:, 7] + f[:, 8]) / (4 * a * b)
@@ -133,12 +138,15 @@ def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
         rise = gx * dx + gy * dy + np.where(concave, 0.5 * (hxx * dx * dx + 2 * hxy * dx * dy + hyy * dy * dy), 0.0)
         evidence = f[:, 0] + np.maximum(rise, 0.0) + 0.5 * np.log(np.linalg.det(2 * np.pi * cov))
         sd_x, sd_y = np.sqrt(cov[:, 0, 0]), np.sqrt(cov[:, 1, 1])
-        result = (atm, (x, y), cov, evidence, concave)
+        result = (atm, (x, y), cov, evidence, concave, f[:, 0])
         if np.all(concave & (np.abs(dx) < CONVERGED_SD * sd_x) & (np.abs(dy) < CONVERGED_SD * sd_y)):
             break
         # drop only atmospheres whose model peak is within this step's reach (their evidence is
         # then the peak's); a far peak keeps its atmosphere alive
-        alive = ~reached | (evidence >= evidence.max() - MASS_CUT - NEWTON_MARGIN)
+        # nor one whose peak score is near the best: a finite-difference Hessian across a kink of
+        # the likelihood (the intensity prior's edge) can inflate another peak's evidence
+        alive = (~reached | (evidence >= evidence.max() - MASS_CUT - NEWTON_MARGIN)
+                 | (f[:, 0] >= f[:, 0].max() - MASS_CUT - NEWTON_MARGIN))
         x, y = model.clip_to_box(x[alive] + dx[alive], y[alive] + dy[alive])
         atm = atm[alive]
         a = np.clip(0.5 * sd_x[alive], 1e-7, step_x / 2)
@@ -146,7 +154,7 @@ def _newton_peaks(model: JointModel, mode: str, counts, atm, x, y):
     return result
 
 
-def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov) -> Cells:
+def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov, intensity: bool) -> Cells:
     """Lattices on each atmosphere's peak, sheared along the posterior's tilt: columns in ln T at
     marginal sd / RESOLVE[0]; in each column, ln v from the conditional mean in steps of the
     conditional sd / RESOLVE[1] (cells of one area, a regular ln T lattice, few points for a
@@ -171,7 +179,7 @@ def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov) -> C
             keep = (d2 <= r**2) & model.in_box(px, py)
             parts.append((np.full(keep.sum(), k), d2[keep] > radius[k] ** 2, px[keep], py[keep]))
         owner, shell, px, py = (np.concatenate(p) for p in zip(*parts))
-        score = _score(model, mode, counts, atm[owner], px, py)
+        score = _score(model, mode, counts, atm[owner], px, py, intensity)
         grow = np.unique(owner[shell & (score > score.max() - MASS_CUT)])
         if grow.size == 0:
             break
@@ -179,7 +187,7 @@ def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov) -> C
     return Cells(atm[owner], px, py, hx[owner], hy[owner], score - px - 2.0 * py)
 
 
-def _resolve(model: JointModel, mode: str, counts, cells: Cells) -> tuple[Cells, int]:
+def _resolve(model: JointModel, mode: str, counts, cells: Cells, intensity: bool) -> tuple[Cells, int]:
     """Refine, per atmosphere, the axes its lattice does not resolve (axis slack above
     SLACK_RESOLVED / 2): 2, 4 or 8 times finer over the span of its points with mass, widened by
     one old step each side (a peak on the prior box's edge, where Newton's Hessian does not apply).
@@ -206,7 +214,7 @@ def _resolve(model: JointModel, mode: str, counts, cells: Cells) -> tuple[Cells,
             inside = model.in_box(px, py)
             px, py = px[inside], py[inside]
             owner = np.full(px.size, k)
-            like = _score(model, mode, counts, owner, px, py) - px - 2.0 * py
+            like = _score(model, mode, counts, owner, px, py, intensity) - px - 2.0 * py
             parts.append(Cells(owner, px, py, np.full(px.size, nx), np.full(px.size, ny), like))
             scored += px.size
             changed = True
@@ -217,10 +225,19 @@ def _resolve(model: JointModel, mode: str, counts, cells: Cells) -> tuple[Cells,
     return cells, scored
 
 
-def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[Cells, int]:
-    """The quadrature cells of the posterior, and how many points were scored (see the module docstring)."""
-    atm, x, y, log_p, abs_log_p = model.coarse(mode)
-    log_post = (log_p @ counts.astype(np.float32)).astype(float) + x + 2.0 * y
+def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[Cells, int, bool]:
+    """The quadrature cells of the posterior, how many points were scored (see the module
+    docstring), and whether the intensity prior is in the likelihood.
+
+    As in param_match_poisson: when the best coarse score with the intensity term falls more than
+    PRIOR_CONFLICT below the best without it (no intensity in the prior's range explains the
+    total), the term is dropped and the data are matched on their shapes alone.
+    """
+    atm, x, y, log_p, abs_log_p, log_total = model.coarse(mode)
+    shape = (log_p @ counts.astype(np.float32)).astype(float)
+    with_b = shape + intensity_term(float(counts.sum()), log_total)
+    intensity = bool(with_b.max() >= shape.max() - PRIOR_CONFLICT)
+    log_post = (with_b if intensity else shape) + x + 2.0 * y
     best = atm == atm[int(np.argmax(log_post))]
     slack = 1e-6 * float(counts @ abs_log_p) + sum(_axis_slacks(x[best], y[best], log_post[best], *model.steps))
     kept = np.flatnonzero(log_post >= log_post.max() - MASS_CUT - slack)
@@ -228,21 +245,24 @@ def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[C
     coarse = Cells(atm[kept], x[kept], y[kept], steps[:, 0], steps[:, 1], log_post[kept] - x[kept] - 2.0 * y[kept])
     sd_x, sd_y = _spread(coarse)
     if slack <= SLACK_RESOLVED and model.steps[0] <= sd_x / RESOLVE[0] and model.steps[1] <= sd_y / RESOLVE[1]:
-        return coarse, atm.size
+        return coarse, atm.size, intensity
     starts = []
     for k in np.unique(coarse.atm):  # each atmosphere's best coarse node
         mine = np.flatnonzero(coarse.atm == k)
         starts.append(mine[np.argmax(coarse.log_post[mine])])
     starts = np.array(starts)
-    peak_atm, centre, cov, evidence, concave = _newton_peaks(model, mode, counts, coarse.atm[starts],
-                                                             coarse.x[starts], coarse.y[starts])
-    # the Laplace evidence ranks concave peaks; a peak that is not (on the prior box's edge) keeps
-    # its atmosphere, to be weighed by its lattice
+    peak_atm, centre, cov, evidence, concave, peak = _newton_peaks(model, mode, counts, coarse.atm[starts],
+                                                                   coarse.x[starts], coarse.y[starts], intensity)
+    # the Laplace evidence ranks concave peaks; a peak that is not (on the prior box's edge), or
+    # whose exact score is within MASS_CUT of the best peak's, keeps its atmosphere, to be
+    # weighed by its lattice
     top = evidence[concave].max() if concave.any() else -np.inf
-    keep = ~concave | (evidence >= top - MASS_CUT)
-    cells = _local_lattices(model, mode, counts, peak_atm[keep], (centre[0][keep], centre[1][keep]), cov[keep])
-    cells, refined = _resolve(model, mode, counts, cells)
-    return cells, atm.size + 9 * NEWTON_STEPS * starts.size + cells.atm.size + refined  # Newton points: at most
+    keep = ~concave | (evidence >= top - MASS_CUT) | (peak >= peak.max() - MASS_CUT)
+    cells = _local_lattices(model, mode, counts, peak_atm[keep], (centre[0][keep], centre[1][keep]), cov[keep],
+                            intensity)
+    cells, refined = _resolve(model, mode, counts, cells, intensity)
+    scored = atm.size + 9 * NEWTON_STEPS * starts.size + cells.atm.size + refined  # Newton points: at most
+    return cells, scored, intensity
 
 
 def _marginal_cdf(w, x, hx) -> tuple[np.ndarray, np.ndarray]:

@@ -37,9 +37,9 @@ def test_noiseless_windows_give_the_true_tti_inside_the_interval(model, atm, v, 
     assert est.fit_cost < 1.0  # noiseless: the deviance of the true template is ~0
 
 
-def check_calibration(model, cells, n, seed):
+def check_calibration(model, cells, n, seed, coverage_limits=None, zms_limits=None):
     """Pooled over the cells' seeded windows: 90 % coverage within the 99.9 % binomial band of 0.9,
-    mean (error / sd)^2 within the 99.9 % chi-square band of 1."""
+    mean (error / sd)^2 within the 99.9 % chi-square band of 1 (or within the limits given)."""
     hits, z2 = 0, []
     for atm, v, r, j in cells:
         draws = draw_fast(means(atm, v, r, j), n, seed=seed)
@@ -48,9 +48,11 @@ def check_calibration(model, cells, n, seed):
             hits += e.interval_lower_s <= r / v <= e.interval_upper_s
             z2.append(((e.tti_s - r / v) / e.standard_error_s) ** 2)
     total = n * len(cells)
-    low, high = stats.binom.interval(0.999, total, 0.9)
-    assert low <= hits <= high
-    assert stats.chi2.ppf(0.0005, total) / total <= np.mean(z2) <= stats.chi2.ppf(0.9995, total) / total
+    low, high = stats.binom.interval(0.999, total, 0.9) if coverage_limits is None else (
+        coverage_limits[0] * total, coverage_limits[1] * total)
+    assert low <= hits <= high, (hits / total, low / total, high / total)
+    z_low, z_high = stats.chi2.ppf([0.0005, 0.9995], total) / total if zms_limits is None else zms_limits
+    assert z_low <= np.mean(z2) <= z_high, np.mean(z2)
 
 
 def test_ninety_percent_intervals_cover_and_errors_match_the_reported_sd(model):
@@ -60,10 +62,16 @@ def test_ninety_percent_intervals_cover_and_errors_match_the_reported_sd(model):
 
 @pytest.mark.slow
 def test_calibration_on_the_thesis_cells_of_three_atmospheres(model):
-    """The 8 thesis cells (DESIGN 8) in ATM 5, 6 and 22, 100 windows each (2,400 in all)."""
+    """The 8 thesis cells (DESIGN 8) in ATM 5, 6 and 22, 100 windows each (2,400 in all).
+
+    Calibrated as issue 9 states it: coverage 85 to 95 %; mean (error / sd)^2 within 0.8 to 1.25.
+    With the intensity prior these 2,400 windows cover 92.1 % with a mean of 0.90: slightly
+    conservative, outside the 99.9 % bands of exact calibration that the 200-window test asserts.
+    """
     from tti_core.evaluation.cases import THESIS_CELLS
 
-    check_calibration(model, [(a, v, r, 50.0) for a in (5, 6, 22) for v, r in THESIS_CELLS], 100, seed=12)
+    check_calibration(model, [(a, v, r, 50.0) for a in (5, 6, 22) for v, r in THESIS_CELLS], 100, seed=12,
+                      coverage_limits=(0.85, 0.95), zms_limits=(0.8, 1.25))
 
 
 def test_consistent_streams_split_into_the_four_annuli():

@@ -49,7 +49,7 @@ def test_annuli_reproduce_the_ring_and_window_means_of_the_signal_model(atm, v, 
 
 def test_the_coarse_lattice_lies_in_the_prior_box_and_covers_it():
     model = JointModel(AnnulusTables(inverse_square, [1]))
-    atm, x, y, log_p, _ = model.coarse("rings")
+    atm, x, y, log_p, _, _ = model.coarse("rings")
     r, v = np.exp(x + y), np.exp(y)
     assert log_p.shape == (atm.size, 60)
     assert r.min() >= 100 * (1 - 1e-9) and r.max() <= 4500 * (1 + 1e-9)
