@@ -96,3 +96,25 @@ def test_clock_stamps_start_when_frame_zero_goes_out():
         close([sim, probe])
     assert subscribed_ns + 0.2e9 < stamps[0] < subscribed_ns + 0.2e9 + 0.01e9 + 1.0e9
     assert stamps == [stamps[0] + k * 10_000_000 for k in range(short.n_frames)]
+
+
+def test_real_time_catches_up_after_a_stall_without_a_burst():
+    """A 1.5 s stall of the shared executor (an estimator building its tables) is made up a few
+    frames a tick: every frame reaches a keep_last-100 subscriber, in order, and the frames after
+    the stall go out faster than real time until the lag is gone."""
+    import time
+
+    from tti_ros import qos
+
+    short = SCENARIO.with_values(duration_s=2.995)  # 300 frames
+    with ros_context() as ctx:
+        probe = rclpy.create_node("collector", context=ctx)
+        got = []
+        probe.create_subscription(UvFrame, "/uv/frame", lambda m: got.append(int(m.frame_index)), qos.profile("frames"))
+        stalled = []
+        probe.create_timer(0.05, lambda: (stalled.append(True), time.sleep(1.5)) if len(got) >= 20 and not stalled
+                           else None)
+        sim = make_node(UvImagerNode, ctx, **scenario_overrides(short, realtime=True, wait_for_subscribers=1))
+        assert spin_until(lambda: sim.finished and len(got) == short.n_frames, [probe, sim], timeout_s=60)
+        close([sim, probe])
+    assert stalled and got == list(range(short.n_frames))

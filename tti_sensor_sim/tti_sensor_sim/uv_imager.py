@@ -30,9 +30,10 @@ from tti_ros.diagnostics import Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, ParameterError, declare_parameters
 
-#: Real time: at most this many overdue frames published in one timer tick (a 1 s stall), so that
-#: catching up never blocks the executor for long.
-MAX_CATCH_UP_FRAMES = 100
+#: Real time: at most this many overdue frames published in one timer tick. A lag is made up
+#: 2 frames a tick, so a stall (an estimator building its tables in the same executor) is never
+#: followed by a burst that overflows the subscribers' queues (keep_last 100).
+MAX_CATCH_UP_FRAMES = 3
 SCENARIO_PARAMS = [Param(f.name, getattr(Scenario(), f.name), DESCRIPTIONS[f.name]) for f in fields(Scenario)]
 RUN_PARAMS = [
     Param("scenario_file", "", "scenario YAML file; its keys override the parameters of the same name"),
