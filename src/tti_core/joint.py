@@ -54,7 +54,8 @@ INTERVAL_LEVEL = 0.90
 CONFIDENCE_FRACTION = 0.2  # thesis 5.2.3: error under 20 % of TTI
 
 
-def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, scored: int) -> TtiEstimate:
+def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, scored: int,
+              intensity: bool = True) -> TtiEstimate:
     """The TtiEstimate of a scored posterior.
 
     tti_s, standard_error_s, interval, confidence: of the TTI posterior (atmosphere marginalized).
@@ -62,7 +63,8 @@ def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, sc
     atmospheres that share a TTI but not a range). intensity_mw_sr: N / sum h there (ML).
     atmosphere_index: the most probable atmosphere. fit_cost: the multinomial deviance
     2 sum n ln(n / N p) at the best-likelihood cell (about chi-square with cells - 4 dof when the
-    model fits). AT_BOUND: the best cell lies within a cell of the prior box's edge.
+    model fits). AT_BOUND: the best cell lies within a cell of the prior box's edge, or the
+    intensity prior was dropped (intensity False: no intensity in its range explains the total).
     """
     mean, sd, lower, upper, confidence = tti_summary(cells, INTERVAL_LEVEL, CONFIDENCE_FRACTION)
     top, best = int(np.argmax(cells.log_post)), int(np.argmax(cells.log_like))
@@ -76,8 +78,10 @@ def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, sc
     at_edge = (min(abs(x + y - b) for b in model.log_range_bounds) <= hx + hy
                or min(abs(y - b) for b in model.log_velocity_bounds) <= hy)
     return TtiEstimate(
-        method=METHOD, status=Status.AT_BOUND if at_edge else Status.OK,
-        message="posterior truncated by the edge of the prior box" if at_edge else "",
+        method=METHOD, status=Status.AT_BOUND if at_edge or not intensity else Status.OK,
+        message=(f"the total needs an intensity outside the prior {INTENSITY_PRIOR_MW_SR} mW/sr: matched on the "
+                 "shapes alone" if not intensity else "posterior truncated by the edge of the prior box" if at_edge
+                 else ""),
         tti_s=mean, range_m=math.exp(x + y), velocity_mps=math.exp(y), intensity_mw_sr=float(n / h_top.sum()),
         atmosphere_index=int(model.tables.labels[int(np.argmax(atm_mass))]), iterations=int(scored),
         standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper, interval_level=INTERVAL_LEVEL,
@@ -145,11 +149,7 @@ def estimate_joint(rings, window, model: JointModel | None = None) -> TtiEstimat
         return invalid(METHOD, Status.NO_SIGNAL, "no counts in the usable streams: nothing to estimate"
                        + (f" ({fault})" if fault else ""))
     cells, scored, intensity = posterior_cells(model, mode, counts)
-    estimate = summarize(model, mode, counts, cells, scored)
-    if not intensity:
-        estimate = replace(estimate, status=Status.AT_BOUND,
-                           message=f"the total needs an intensity outside the prior {INTENSITY_PRIOR_MW_SR} mW/sr: "
-                                   "matched on the shapes alone")
+    estimate = summarize(model, mode, counts, cells, scored, intensity)
     if fault:
         estimate = replace(estimate, status=Status.STREAM_FAULT, message=fault)
     return estimate.with_compute_time(time.perf_counter() - start)

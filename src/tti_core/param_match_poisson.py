@@ -150,7 +150,7 @@ def _entries_with_mass(cset: CanonicalSet, counts, with_intensity: bool) -> tupl
             shape_scores = _every_shape_score(cset, counts)
         else:
             shape_scores = cset.log_p[candidates] @ counts
-        scores = shape_scores + intensity_term(n, np.log(cset.total_per_mw_sr[candidates])) if with_intensity \
+        scores = shape_scores + intensity_term(n, _log_totals(cset)[candidates]) if with_intensity \
             else shape_scores
         cut = float(scores.max()) - MASS_CUT
         if cut - offset >= level or candidates.size == cset.n_entries:
@@ -171,6 +171,11 @@ def _every_shape_score(cset: CanonicalSet, counts: np.ndarray) -> np.ndarray:
         rows = slice(start, start + UPCAST_ROWS)
         np.dot(cset.log_p[rows].astype(np.float64), counts, out=out[rows])
     return out
+
+
+def _log_totals(cset: CanonicalSet) -> np.ndarray:
+    """log sum h of every entry (per mW/sr), kept with the set."""
+    return cset.memo("log_total", lambda: np.log(cset.total_per_mw_sr))
 
 
 def intensity_term(n_counts: float, log_total_per_mw_sr) -> np.ndarray:
@@ -229,7 +234,7 @@ def _grid(cset: CanonicalSet, scores, keep, best: int, half_width: float, with_i
     """The grid nodes themselves as quadrature points."""
     a, v, r = cset.grid_index(keep)
     return Quadrature(scores, cset.tti_s[keep], cset.ranges_m[r], cset.velocities_mps[v], a,
-                      np.log(cset.total_per_mw_sr[keep]), cset.log_p[best].astype(np.float64), best, half_width, 0,
+                      _log_totals(cset)[keep], cset.log_p[best].astype(np.float64), best, half_width, 0,
                       with_intensity)
 
 

@@ -111,9 +111,16 @@ class RingGeometry:
         ring i holds cos(r_i) < cos(angle) <= cos(r_(i-1)): n_rings minus the thresholds below.
         ring_sums applies the same rule to the pixels inside the widest radius only.
         """
-        cosines = self.sensor.flat_unit_vectors @ (np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit))
-        ring = self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
-        return ring, cosines > self._cos_window
+        cosines = self._cosines(aoa_unit)
+        return self._ring_index(cosines), cosines > self._cos_window
+
+    def _cosines(self, aoa_unit) -> np.ndarray:
+        """cos(angle from the AOA) of every flat pixel's centre."""
+        return self.sensor.flat_unit_vectors @ (np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit))
+
+    def _ring_index(self, cosines: np.ndarray) -> np.ndarray:
+        """Ring of each cosine: n_rings minus the outer-radius thresholds below it (n_rings: outside)."""
+        return self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
 
     def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None) -> RingSums:
         """Ring and window sums of one (6, N, N) frame with the rings centred on aoa_unit."""
@@ -121,10 +128,10 @@ class RingGeometry:
             raise ValueError(f"frame_counts shape {np.shape(frame_counts)} does not match the ring geometry's "
                              f"{self.sensor.shape}")
         counts = np.asarray(frame_counts).reshape(-1)
-        cosines = self.sensor.flat_unit_vectors @ (np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit))
+        cosines = self._cosines(aoa_unit)
         near = np.flatnonzero(cosines > min(self._cos_outer_ascending[0], self._cos_window))  # in a ring or the window
         cosines, counts = cosines[near], counts[near]
-        ring = self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
+        ring = self._ring_index(cosines)
         sums = np.bincount(ring, weights=counts, minlength=self.n_rings + 1)[: self.n_rings]
         pixels = np.bincount(ring, minlength=self.n_rings + 1)[: self.n_rings]
         window = cosines > self._cos_window

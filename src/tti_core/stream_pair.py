@@ -14,7 +14,7 @@ The pairing uses frame indices only, never arrival times, so a replay gives the 
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -47,8 +47,8 @@ class StreamPair:
         self.bins = SlidingWindow(self.n_bins)
         # frames kept beyond one window, so that a late ring bin still finds its frames
         self.frames = SlidingWindow(self.n_frames + self.lag_frames + self.frames_per_bin)
-        self._pending: OrderedDict[int, JointWindow] = OrderedDict()
-        self._bin_stamps: dict[int, np.ndarray] = {}  # stamps of the bins of each pending window
+        # last frame index -> (the window's rings alone, the stamps of its bins)
+        self._pending: OrderedDict[int, tuple[JointWindow, np.ndarray]] = OrderedDict()
         self._last_bin_index = -1
         self._last_frame_index = -1
 
@@ -56,12 +56,11 @@ class StreamPair:
         """A ring bin (3 sums of frames first..last); returns windows now due."""
         if self.bins.push(first_index, last_index, stamp_ns, duration_ns, np.asarray(sums)) is not Push.APPENDED:
             self._pending.clear()
-            self._bin_stamps.clear()
         self._last_bin_index = last_index
         if self.bins.full:
             rings = self.bins.values()
-            self._pending[last_index] = JointWindow(stamp_ns, self.bins.start_stamp_ns, last_index, rings, None, "")
-            self._bin_stamps[last_index] = self.bins.stamps_ns()
+            self._pending[last_index] = (JointWindow(stamp_ns, self.bins.start_stamp_ns, last_index, rings, None, ""),
+                                         self.bins.stamps_ns())
         return self._flush()
 
     def add_frame(self, index: int, stamp_ns: int, duration_ns: int, count: int) -> list[JointWindow]:
@@ -92,28 +91,26 @@ class StreamPair:
     def _flush(self) -> list[JointWindow]:
         due = []
         for last_index in list(self._pending):
-            pending = self._pending[last_index]
+            pending, bin_stamps = self._pending[last_index]
             held = self._frames_ending_at(last_index)
             if held is not None:
-                due.append(self._joint(pending, last_index, *held))
+                due.append(self._joint(pending, bin_stamps, *held))
             elif self._last_frame_index - last_index >= self.lag_frames or self._frames_broken(last_index):
-                due.append(JointWindow(pending.stamp_ns, pending.start_ns, last_index, pending.rings, None,
-                                       "window frames of this window missing: rings alone"))
+                due.append(replace(pending, reason="window frames of this window missing: rings alone"))
             else:
                 continue
             del self._pending[last_index]
-            del self._bin_stamps[last_index]
         return due
 
-    def _joint(self, pending: JointWindow, last_index: int, window: np.ndarray, stamps: np.ndarray) -> JointWindow:
+    def _joint(self, pending: JointWindow, bin_stamps: np.ndarray, window: np.ndarray,
+               stamps: np.ndarray) -> JointWindow:
         """Both streams, unless each bin's stamp and its last frame's disagree (then rings alone)."""
         bin_ends = stamps[self.frames_per_bin - 1::self.frames_per_bin]
-        worst = int(np.max(np.abs(bin_ends - self._bin_stamps[last_index])))
+        worst = int(np.max(np.abs(bin_ends - bin_stamps)))
         if worst > self.stamp_tolerance_ns:
-            return JointWindow(pending.stamp_ns, pending.start_ns, last_index, pending.rings, None,
-                               f"window and ring stamps of the same frames disagree by {worst * 1e-9:.4f} s: "
-                               "rings alone")
-        return JointWindow(pending.stamp_ns, pending.start_ns, last_index, pending.rings, window, "")
+            return replace(pending, reason=f"window and ring stamps of the same frames disagree by "
+                                           f"{worst * 1e-9:.4f} s: rings alone")
+        return replace(pending, window=window)
 
     def _frames_broken(self, last_index: int) -> bool:
         """The window stream is past this bin yet cannot supply its frames (a gap inside them)."""

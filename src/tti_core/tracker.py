@@ -45,6 +45,7 @@ from .validation import check_positive, check_range
 
 METHOD = "tracker"
 INTERVAL_LEVEL = 0.90
+Z = float(ndtri(0.5 + INTERVAL_LEVEL / 2))  # the interval's half-width in sds
 CONFIDENCE_FRACTION = 0.2  # thesis 5.2.3
 #: Estimates the tracker fuses: the valid ones, and a STREAM_FAULT estimate's one-stream value.
 USABLE = VALID_STATUSES | {Status.STREAM_FAULT}
@@ -180,10 +181,9 @@ class TtiTracker:
             return invalid(METHOD, Status.INSUFFICIENT_DATA, "track coasted longer than lost_after_s without data")
         tti = chain.intercept_s - self._seconds(int(stamp_ns))
         sd = math.sqrt(1.0 / chain.information + self._inflation(chain, int(stamp_ns)))
-        z = float(ndtri(0.5 + INTERVAL_LEVEL / 2))
         confidence = float(erf(CONFIDENCE_FRACTION * abs(tti) / (sd * math.sqrt(2.0))))
         return TtiEstimate(method=METHOD, status=Status.TRACK_RESET if self._fresh else Status.OK,
                            message=f"{chain.windows} disjoint windows fused", tti_s=tti, iterations=chain.windows,
-                           standard_error_s=sd, interval_lower_s=tti - z * sd, interval_upper_s=tti + z * sd,
+                           standard_error_s=sd, interval_lower_s=tti - Z * sd, interval_upper_s=tti + Z * sd,
                            interval_level=INTERVAL_LEVEL, confidence=confidence,
                            confidence_kind=ConfidenceKind.POSTERIOR_20PCT)

@@ -26,6 +26,7 @@ from tti_bringup.pipeline import ESTIMATORS, node_specs, resolve_scenario, run_c
 from tti_core.bagio import read_bag
 from tti_core.scenario import Scenario
 from tti_msgs.msg import TtiEstimate
+from tti_ros.conversions import stamp_to_ns
 
 FAMILIES = list(ESTIMATORS)
 ESTIMATE_TOPICS = [f"/tti/{f}/{kind}" for f in FAMILIES for kind in ("estimate", "confidence")]
@@ -65,7 +66,7 @@ def estimates(bag: Path) -> dict[str, dict[int, TtiEstimate]]:
     out = defaultdict(dict)
     for msg in read_bag(bag, [t for t in ESTIMATE_TOPICS if t.endswith("/estimate")]):
         est = deserialize_message(msg.data, TtiEstimate)
-        out[msg.topic.split("/")[2]][est.header.stamp.sec * 10**9 + est.header.stamp.nanosec] = est
+        out[msg.topic.split("/")[2]][stamp_to_ns(est.header.stamp)] = est
     return out
 
 

@@ -14,16 +14,16 @@ import time
 
 from rclpy.node import Node
 
-from tti_core.estimate import Status
 from tti_core.joint import METHOD, estimate_joint
 from tti_core.joint_model import default_model
 from tti_core.stream_pair import JointWindow, StreamPair
 from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate
 from tti_ros import qos
-from tti_ros.conversions import BadMessage, estimate_to_msgs, msg_to_ring_bin
+from tti_ros.conversions import BadMessage, msg_to_ring_bin
 from tti_ros.diagnostics import Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
+from tti_estimator.window_node import publish_estimate
 
 PARAMS = [
     Param("lag_frames", 50, "frames the window stream may lag a ring bin before the rings go alone", "frames",
@@ -51,9 +51,7 @@ class FusionNode(Node):
 
     def _on(self, msg: RingSums, n_rings: int) -> None:
         try:
-            item = msg_to_ring_bin(msg)
-            if len(item.sums) != n_rings:
-                raise BadMessage(f"{len(item.sums)} sums, expected {n_rings}", "rings")
+            item = msg_to_ring_bin(msg, n_rings)
         except BadMessage as err:
             self.diag.problem(f"bad_message_{err.kind}", f"skipped a malformed RingSums ({err})")
             return
@@ -72,17 +70,7 @@ class FusionNode(Node):
         est = estimate_joint(window.rings, window.window, self.model)
         est = est.with_compute_time(time.process_time() - start)
         n = self.model.n_bins if window.rings is not None else len(window.window)
-        e_msg, c_msg = estimate_to_msgs(est, window.stamp_ns, window.start_ns, n)
-        self.est_pub.publish(e_msg)
-        self.conf_pub.publish(c_msg)
-        self.diag.counters["estimates"] += 1
-        self.diag.values["last_tti_s"] = f"{est.tti_s:.3f}"
-        if est.status == Status.STREAM_FAULT:
-            self.diag.problem("stream_fault", f"{est.method}: {est.message}")
-        elif est.valid:
-            self.diag.ok(f"{est.method}: tti {est.tti_s:.2f} s")
-        else:
-            self.diag.problem(f"status_{est.status.name.lower()}", f"{est.method}: no estimate ({est.message})")
+        publish_estimate(self, est, window.stamp_ns, window.start_ns, n)
 
 
 def main(args=None) -> int:

@@ -66,9 +66,7 @@ class WindowEstimatorNode(Node, ABC):
 
     def _on_sums(self, msg: RingSums) -> None:
         try:
-            item = msg_to_ring_bin(msg)
-            if len(item.sums) != self.n_rings:
-                raise BadMessage(f"{len(item.sums)} rings, expected {self.n_rings}", "rings")
+            item = msg_to_ring_bin(msg, self.n_rings)
         except BadMessage as err:
             self.window.clear()
             self.diag.problem(f"bad_message_{err.kind}", f"skipped a malformed RingSums ({err}); window reset")
@@ -93,13 +91,22 @@ class WindowEstimatorNode(Node, ABC):
         else:
             est = self.estimate(self.window.values(), self.window.stamps_ns(), item.integration_time_s)
         est = est.with_compute_time(time.process_time() - start)
-        e_msg, c_msg = estimate_to_msgs(est, item.stamp_ns, self.window.start_stamp_ns, len(self.window))
-        self.est_pub.publish(e_msg)
-        self.conf_pub.publish(c_msg)
-        self.diag.counters["estimates"] += 1
-        self.diag.values["last_tti_s"] = f"{est.tti_s:.3f}"
-        self.diag.values["last_compute_ms"] = f"{est.compute_time_s * 1e3:.2f}"
-        if est.valid:
-            self.diag.ok(f"{est.method}: tti {est.tti_s:.2f} s")
-        else:
-            self.diag.problem(f"status_{est.status.name.lower()}", f"{est.method}: no estimate ({est.message})")
+        publish_estimate(self, est, item.stamp_ns, self.window.start_stamp_ns, len(self.window))
+
+
+def publish_estimate(node, est: TtiEstimate, stamp_ns: int, start_ns: int, n_items: int) -> None:
+    """Publish an estimate and its confidence on node.est_pub / node.conf_pub, and count it in
+    node.diag: OK when valid; a problem named by the status otherwise (STREAM_FAULT: the estimate
+    of one stream alone, published all the same)."""
+    e_msg, c_msg = estimate_to_msgs(est, stamp_ns, start_ns, n_items)
+    node.est_pub.publish(e_msg)
+    node.conf_pub.publish(c_msg)
+    node.diag.counters["estimates"] += 1
+    node.diag.values["last_tti_s"] = f"{est.tti_s:.3f}"
+    node.diag.values["last_compute_ms"] = f"{est.compute_time_s * 1e3:.2f}"
+    if est.status == Status.STREAM_FAULT:
+        node.diag.problem("stream_fault", f"{est.method}: {est.message}")
+    elif est.valid:
+        node.diag.ok(f"{est.method}: tti {est.tti_s:.2f} s")
+    else:
+        node.diag.problem(f"status_{est.status.name.lower()}", f"{est.method}: no estimate ({est.message})")

@@ -125,8 +125,9 @@ def ring_bin_to_msg(b: RingBin) -> RingSums:
     return msg
 
 
-def msg_to_ring_bin(msg: RingSums) -> RingBin:
-    """RingBin from RingSums; BadMessage if the arrays disagree or values are not usable."""
+def msg_to_ring_bin(msg: RingSums, n_rings: int | None = None) -> RingBin:
+    """RingBin from RingSums; BadMessage if the arrays disagree, values are not usable, or the
+    sums are not n_rings (when given)."""
     n = len(msg.sums)
     if n == 0:
         raise BadMessage("ring sums: no rings", "rings")
@@ -136,6 +137,8 @@ def msg_to_ring_bin(msg: RingSums) -> RingBin:
     if msg.frames_binned == 0 or not math.isfinite(msg.integration_time_s) or msg.integration_time_s <= 0:
         raise BadMessage(f"ring sums: frames_binned {msg.frames_binned}, integration_time_s {msg.integration_time_s}",
                          "binning")
+    if n_rings is not None and n != n_rings:
+        raise BadMessage(f"ring sums: {n} sums, expected {n_rings}", "rings")
     pixels = np.asarray(msg.pixels, dtype=np.int64) if len(msg.pixels) == n else np.zeros(n, dtype=np.int64)
     return RingBin(stamp_ns=stamp_to_ns(msg.header.stamp), first_frame_index=int(msg.first_frame_index),
                    last_frame_index=int(msg.last_frame_index), frames_binned=int(msg.frames_binned),

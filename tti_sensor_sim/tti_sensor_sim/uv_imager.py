@@ -56,11 +56,9 @@ class UvImagerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("uv_imager", **node_kwargs)
         self.p = declare_parameters(self, SCENARIO_PARAMS + RUN_PARAMS)
-        scenario = self._scenario()
-        try:
-            self.sim = Simulation(scenario)
-        except ValueError as err:
-            raise ParameterError(f"scenario refused: {err}") from None
+        self.sim = self._simulation()
+        scenario = self.sim.scenario
+        self.period_ns = int(round(scenario.frame_period_s * 1e9))
         self.stamp_offset_ns = 0  # added to the simulation's stamps; with stamp_from_clock set when frame 0 goes out
         self.diag = Diagnostics(self)
         frame_qos = qos.profile("frames", self.p.qos_reliability)
@@ -85,11 +83,11 @@ class UvImagerNode(Node):
             f"AOA ({scenario.azimuth_deg:g}, {scenario.elevation_deg:g}) deg: {self.sim.n_frames} frames "
             f"{'in real time' if self.p.realtime else 'as fast as possible'}; /uv/frame {qos.describe(frame_qos)}")
 
-    def _scenario(self) -> Scenario:
-        """The scenario from the parameters, overridden by the scenario file's keys."""
+    def _simulation(self) -> Simulation:
+        """The scenario from the parameters, overridden by the scenario file's keys, ready to play."""
         try:
             base = scenario_from_mapping({f.name: getattr(self.p, f.name) for f in fields(Scenario)})
-            return load_scenario(self.p.scenario_file, base) if self.p.scenario_file else base
+            return Simulation(load_scenario(self.p.scenario_file, base) if self.p.scenario_file else base)
         except ValueError as err:
             raise ParameterError(f"scenario refused: {err}") from None
 
@@ -138,8 +136,7 @@ class UvImagerNode(Node):
             return
         # real time: every frame whose integration has ended goes out, so a slow first frame (tables
         # built on first use) or a stall is caught up instead of delaying every later frame
-        period_ns = int(round(self.sim.scenario.frame_period_s * 1e9))
-        due = min(self.sim.n_frames, (self.get_clock().now().nanoseconds - self._started_ns) // period_ns)
+        due = min(self.sim.n_frames, (self.get_clock().now().nanoseconds - self._started_ns) // self.period_ns)
         for _ in range(min(due - self.next_frame, MAX_CATCH_UP_FRAMES)):
             self._publish_next()
 

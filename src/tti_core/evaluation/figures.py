@@ -44,10 +44,16 @@ def select(rows, estimator: str | None = None, levels: dict[int, set] | None = N
     return out
 
 
+def per_range(rows, summarize) -> tuple[np.ndarray, list]:
+    """(true TTI, summarize(the range's rows)) per range of the rows, in increasing TTI."""
+    points = sorted(((m[0]["tti_s"], summarize(m)) for m in group(rows, "range_m").values()), key=lambda p: p[0])
+    return np.array([p[0] for p in points]), [p[1] for p in points]
+
+
 def curve(rows, metric: str) -> tuple[np.ndarray, np.ndarray]:
     """(true TTI, pooled metric) per range of the rows, in increasing TTI."""
-    points = sorted((members[0]["tti_s"], pool(members)[metric]) for members in group(rows, "range_m").values())
-    return np.array([p[0] for p in points]), np.array([p[1] for p in points])
+    x, values = per_range(rows, lambda m: pool(m)[metric])
+    return x, np.array(values)
 
 
 def save(fig, path: Path) -> Path:
@@ -147,8 +153,8 @@ def finite_median(values) -> float:
 
 def median_curve(rows, metric: str) -> tuple[np.ndarray, np.ndarray]:
     """(true TTI, median over the cases of a per-case metric) per range, in increasing TTI."""
-    points = sorted((m[0]["tti_s"], finite_median([r[metric] for r in m])) for m in group(rows, "range_m").values())
-    return np.array([p[0] for p in points]), np.array([p[1] for p in points])
+    x, values = per_range(rows, lambda m: finite_median([r[metric] for r in m]))
+    return x, np.array(values)
 
 
 def against_bound(rows, estimators: dict[str, str], title: str, path: Path) -> Path:
@@ -178,10 +184,9 @@ def coverage(rows, estimators: dict[str, str], level: float, title: str, path: P
     for j, v in enumerate(THESIS_VELOCITIES_MPS):
         ax = axes[0, j]
         for key, label in estimators.items():
-            pooled = sorted((m[0]["tti_s"], pool(m)) for m in group(select(rows, key, velocity_mps=v), "range_m").values())
-            x = np.array([t for t, _ in pooled])
-            (line,) = ax.plot(x, [p["coverage"] for _, p in pooled], lw=1.2, label=label)
-            ax.fill_between(x, [p["coverage_band"][0] for _, p in pooled], [p["coverage_band"][1] for _, p in pooled],
+            x, pooled = per_range(select(rows, key, velocity_mps=v), pool)
+            (line,) = ax.plot(x, [p["coverage"] for p in pooled], lw=1.2, label=label)
+            ax.fill_between(x, [p["coverage_band"][0] for p in pooled], [p["coverage_band"][1] for p in pooled],
                             color=line.get_color(), alpha=0.2, lw=0)
         ax.axhline(level, color="0.3", ls=":", lw=1)
         ax.set_ylim(0, 1.02)

@@ -69,7 +69,8 @@ def profile_evolution(out: Path) -> Path:
 
 
 def _ring_rates_all():
-    return np.stack([SignalModel(preset(n)).ring_rates(RANGES_M) for n in range(1, N_PRESETS + 1)])
+    imager = Imager()  # one footprint for all 27 atmospheres (same AOA and sensors)
+    return np.stack([SignalModel(preset(n), imager=imager).ring_rates(RANGES_M) for n in range(1, N_PRESETS + 1)])
 
 
 def ring_contributions(out: Path, rates: np.ndarray) -> Path:
