@@ -66,6 +66,10 @@ PCA_RANK = 16  # rank of the projection that bounds L to skip entries without ma
 UPCAST_ROWS = 4096  # rows of log_p upcast to float64 at a time on a flat likelihood (2 MB: in cache)
 INTENSITY_PRIOR_MW_SR = (1.0, 5000.0)  # thesis 3.2.2's typical 5..500 mW/sr, widened 5 times down, 10 up
 PRIOR_CONFLICT = 10.0  # max L - max (L + b) above this: no intensity inside the prior fits; b is dropped
+FLOAT32_EXACT_COUNTS = 2.0**24  # counts below this are exact in float32 (the batch's GEMM screening)
+#: Relative error bound of a float32 dot product of 60 terms of one sign, gamma_60 = 60 u / (1 - 60 u)
+#: (Higham, Accuracy and Stability of Numerical Algorithms, eq. 3.5, any summation order), doubled.
+GEMM_ERROR = 2.0 * 60 * 2.0**-24 / (1.0 - 60 * 2.0**-24)  # 7.2e-6
 
 
 @dataclass(frozen=True)
@@ -95,17 +99,51 @@ def estimate_poisson(z, cset: CanonicalSet | None = None) -> TtiEstimate:
     return _summary(cset, counts, posterior_quadrature(cset, counts), start)
 
 
-def posterior_quadrature(cset: CanonicalSet, counts: np.ndarray, intensity_prior: bool = True) -> Quadrature:
+def estimate_poisson_batch(windows, cset: CanonicalSet | None = None) -> list[TtiEstimate]:
+    """estimate_poisson of each window, the screening of all of them done as one float32 GEMM.
+
+    For an evaluation campaign's repetitions of a case: one pass over the set's log_p view for
+    all windows (matrix-matrix) instead of one per window. The exact scores of the entries with
+    mass are float64 as in estimate_poisson, so the estimates agree with it to rounding (a flat
+    likelihood's every-entry scores come from one float64 GEMM instead of a GEMV per window).
+    compute_time_s is each window's share of the batch's screening plus its own work.
+    """
+    start = time.perf_counter()
+    prepared = [prepare(METHOD, z, cset) for z in windows]
+    valid = [i for i, p in enumerate(prepared) if not isinstance(p, TtiEstimate)]
+    if not valid:
+        return prepared
+    cset = prepared[valid[0]][1]
+    counts = np.stack([prepared[i][0] for i in valid])
+    exact32 = counts.max(axis=1) < FLOAT32_EXACT_COUNTS  # float32 holds these counts exactly
+    screens = counts.astype(np.float32) @ cset.log_p.T  # (windows, entries): each window's row contiguous
+    bounds = [_gemm_bounds(screens[k]) if exact32[k] else _pca_bounds(cset, c) for k, c in enumerate(counts)]
+    del screens
+    flat = [k for k, b in enumerate(bounds) if _candidates(b, b.level).size > cset.n_entries // 4]
+    every = dict(zip(flat, _every_shape_score(cset, counts[flat].T).T)) if flat else {}
+    shared_s = (time.perf_counter() - start) / len(valid)
+    out = list(prepared)
+    for k, i in enumerate(valid):
+        begun = time.perf_counter() - shared_s
+        quad = posterior_quadrature(cset, counts[k], bounds=bounds[k], every=every.get(k))
+        out[i] = _summary(cset, counts[k], quad, begun)
+    return out
+
+
+def posterior_quadrature(cset: CanonicalSet, counts: np.ndarray, intensity_prior: bool = True,
+                         bounds: ScreenBounds | None = None, every: np.ndarray | None = None) -> Quadrature:
     """The log-likelihood at the posterior's quadrature points: the entries with mass, or a finer grid.
 
     The finer grid has upsample points per grid step, lowered until it fits in POINT_BUDGET;
     when it comes down to one, the entries themselves are the points. intensity_prior=False
-    leaves out b (the ring shapes alone, as before the intensity prior; for studies).
+    leaves out b (the ring shapes alone, as before the intensity prior; for studies). bounds
+    (default: the PCA bounds) bound every entry's L; every, if given, is L of every entry.
     """
-    keep, scores, best_shape = _entries_with_mass(cset, counts, with_intensity=intensity_prior)
+    bounds = bounds or _pca_bounds(cset, counts)
+    keep, scores, best_shape = _entries_with_mass(cset, counts, intensity_prior, bounds, every)
     with_intensity = intensity_prior and best_shape - float(scores.max()) <= PRIOR_CONFLICT
     if intensity_prior and not with_intensity:  # the total needs an intensity outside the prior: data overrule it
-        keep, scores, _ = _entries_with_mass(cset, counts, with_intensity=False)
+        keep, scores, _ = _entries_with_mass(cset, counts, False, bounds, every)
     best = int(keep[np.argmax(scores)])
     boxes = _windows(cset, keep)
     sizes = [(vs.stop - vs.start, rs.stop - rs.start) for _, vs, rs in boxes]
@@ -118,18 +156,22 @@ def posterior_quadrature(cset: CanonicalSet, counts: np.ndarray, intensity_prior
     return _refined(cset, counts, boxes, upsample, best, half_width, with_intensity)
 
 
-def _entries_with_mass(cset: CanonicalSet, counts, with_intensity: bool) -> tuple[np.ndarray, np.ndarray, float]:
-    """Entries with L + b >= max (L + b) - MASS_CUT, their exact L + b, and max L; no GEMV over the set.
+@dataclass(frozen=True)
+class ScreenBounds:
+    """Upper bounds on L_k - offset for every entry (float32), a lower bound `level` on
+    max L - offset - MASS_CUT, and the largest |value| of the bound arithmetic (its rounding)."""
 
-    Without the intensity term (b = 0), the entries with L >= max L - MASS_CUT and their L.
+    upper: np.ndarray
+    level: float
+    offset: float
+    largest: float
 
-    L_k = z . log p_k is bounded through a rank-PCA_RANK projection of the log_p rows,
+
+def _pca_bounds(cset: CanonicalSet, counts: np.ndarray) -> ScreenBounds:
+    """Bounds on L_k = z . log p_k through a rank-PCA_RANK projection of the log_p rows.
+
     log p_k = c + U a_k + r_k with r_k orthogonal to U: |L_k - z.c - (U^T z).a_k| <= |z - U U^T z| |r_k|
-    (Cauchy-Schwarz), plus float32 rounding (a per-entry slope times |U^T z|, and a relative
-    margin on the bound arithmetic). b_k <= 0, so an entry with L_k + b_k at or above a level has
-    L_k there too: the entries whose upper bound on L reaches the level are scored exactly, the
-    level starting at a lower bound of max L minus MASS_CUT and lowered to the cut of max (L + b)
-    if the intensity term pushed that below it. The result is that of scoring every entry.
+    (Cauchy-Schwarz), plus float32 rounding (a per-entry slope times |U^T z|).
     """
     center, basis, coeffs, slack_per_count = cset.memo(("poisson_pca", PCA_RANK), lambda: _projection(cset))
     q = basis.T @ counts
@@ -138,35 +180,62 @@ def _entries_with_mass(cset: CanonicalSet, counts, with_intensity: bool) -> tupl
     top = int(np.argmax(approx))
     upper = np.multiply(slack_per_count, scale)
     upper += approx
-    largest = max(float(approx[top]), -float(approx.min()))  # max |approx|
     level = float(approx[top]) - float(slack_per_count[top] * scale) - MASS_CUT  # <= max L - MASS_CUT - z.c
-    offset = float(center @ counts)
+    return ScreenBounds(upper, level, float(center @ counts), max(float(approx[top]), -float(approx.min())))
+
+
+def _gemm_bounds(screen: np.ndarray) -> ScreenBounds:
+    """Bounds on L_k from its float32 GEMM value S_k: every term of L is <= 0, so S_k <= 0 and
+    |S_k - L_k| <= GEMM_ERROR |L_k|, i.e. S_k (1 + e) <= L_k <= S_k (1 - e) (to first order in e)."""
+    upper = screen * np.float32(1.0 - GEMM_ERROR)
+    level = float(screen.max()) * (1.0 + GEMM_ERROR) - MASS_CUT
+    return ScreenBounds(upper, level, 0.0, abs(level))  # upper's own rounding is relative: ~|level| near it
+
+
+def _candidates(bounds: ScreenBounds, level: float) -> np.ndarray:
+    """Entries whose upper bound reaches level, less a margin for the float32 bound arithmetic."""
+    floor = level - 1.0 - 1e-5 * (abs(level) + bounds.largest)
+    return np.flatnonzero(bounds.upper >= floor)
+
+
+def _entries_with_mass(cset: CanonicalSet, counts, with_intensity: bool, bounds: ScreenBounds | None = None,
+                       every: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Entries with L + b >= max (L + b) - MASS_CUT, their exact L + b, and max L; no GEMV over the set.
+
+    Without the intensity term (b = 0), the entries with L >= max L - MASS_CUT and their L.
+    b_k <= 0, so an entry with L_k + b_k at or above a level has L_k there too: the entries whose
+    upper bound on L reaches the level are scored exactly, the level starting at the bounds'
+    lower bound of max L minus MASS_CUT and lowered to the cut of max (L + b) if the intensity
+    term pushed that below it. The result is that of scoring every entry. bounds defaults to the
+    PCA bounds; every, if given, is the exact L of every entry (for a flat likelihood).
+    """
+    bounds = bounds or _pca_bounds(cset, counts)
+    level = bounds.level
     n = float(counts.sum())
     while True:
-        floor = level - 1.0 - 1e-5 * (abs(level) + largest)  # float32 arithmetic of the bounds
-        candidates = np.flatnonzero(upper >= floor)
+        candidates = _candidates(bounds, level)
         if candidates.size > cset.n_entries // 4:  # a flat likelihood: every entry, without a gather
             candidates = np.arange(cset.n_entries)
-            shape_scores = _every_shape_score(cset, counts)
+            shape_scores = _every_shape_score(cset, counts) if every is None else every
         else:
             shape_scores = cset.log_p[candidates] @ counts
         scores = shape_scores + intensity_term(n, _log_totals(cset)[candidates]) if with_intensity \
             else shape_scores
         cut = float(scores.max()) - MASS_CUT
-        if cut - offset >= level or candidates.size == cset.n_entries:
+        if cut - bounds.offset >= level or candidates.size == cset.n_entries:
             break
-        level = cut - offset
+        level = cut - bounds.offset
     mass = scores >= cut
     return candidates[mass], scores[mass], float(shape_scores.max())
 
 
 def _every_shape_score(cset: CanonicalSet, counts: np.ndarray) -> np.ndarray:
-    """log_p @ counts in float64 for every entry, upcasting UPCAST_ROWS rows at a time.
+    """log_p @ counts in float64 for every entry (counts (60,) or (60, m)), UPCAST_ROWS rows at a time.
 
     The same numbers as upcasting the whole float32 view at once, 2.5 to 3 times faster: the
     copy stays in cache instead of writing 85 MB.
     """
-    out = np.empty(cset.n_entries)
+    out = np.empty((cset.n_entries,) + counts.shape[1:])
     for start in range(0, cset.n_entries, UPCAST_ROWS):
         rows = slice(start, start + UPCAST_ROWS)
         np.dot(cset.log_p[rows].astype(np.float64), counts, out=out[rows])

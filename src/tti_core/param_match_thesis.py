@@ -77,7 +77,8 @@ def estimate_coarse_to_fine(z, cset: CanonicalSet | None = None, stride: int = S
     best, score = _best_of(cset, fine, counts)
     visited_cells = np.stack(np.nonzero(visited)) * stride
     visited_flat = np.ravel_multi_index((order[visited_cells[0]], *visited_cells[1:]), cset.grid_shape)
-    return _estimate(METHOD, cset, counts, best, score, np.union1d(visited_flat, fine).size, start)
+    return _estimate(METHOD, cset, counts, best, score, _sorted_unique(np.concatenate((visited_flat, fine))).size,
+                     start)
 
 
 def search_order(atmospheres) -> np.ndarray:
@@ -123,7 +124,13 @@ def _boxes_around(cells: np.ndarray, half_width: int, shape: tuple[int, ...], or
     offsets = np.arange(-half_width, half_width + 1)
     deltas = np.stack(np.meshgrid(offsets, offsets, offsets, indexing="ij"), axis=-1).reshape(-1, 3)
     points = np.clip(cells[:, None, :] + deltas[None, :, :], 0, np.array(shape) - 1).reshape(-1, 3)
-    return np.unique(np.ravel_multi_index((order[points[:, 0]], points[:, 1], points[:, 2]), shape))
+    return _sorted_unique(np.ravel_multi_index((order[points[:, 0]], points[:, 1], points[:, 2]), shape))
+
+
+def _sorted_unique(flat: np.ndarray) -> np.ndarray:
+    """np.unique of a few thousand indices by one sort: 11 us, not its hash table's 112 us (numpy 2.4)."""
+    flat = np.sort(flat)
+    return flat[np.concatenate(([True], flat[1:] != flat[:-1]))]
 
 
 def _estimate(method: str, cset: CanonicalSet, counts: np.ndarray, best: int, score: float, scored: int,

@@ -10,7 +10,8 @@ import pytest
 from param_match_toy import BAD_WINDOWS, toy_set, toy_window
 from tti_core.estimate import ConfidenceKind, Status
 from tti_core.param_match import ESTIMATORS, estimate
-from tti_core.param_match_poisson import MASS_CUT, _entries_with_mass, estimate_poisson, intensity_term
+from tti_core.param_match_poisson import (MASS_CUT, _candidates, _entries_with_mass, _gemm_bounds, estimate_poisson,
+                                          estimate_poisson_batch, intensity_term)
 from tti_core.param_match_thesis import estimate_exhaustive
 
 
@@ -37,12 +38,40 @@ def test_projection_bound_keeps_exactly_the_entries_with_mass():
                    toy_window(26, 200, 3000, 500), toy_window(0, 1100, 150, 500)):
         counts = rng.poisson(window).reshape(60).astype(float)
         shape = cset.log_p @ counts
+        screen = cset.log_p @ counts.astype(np.float32)  # the batch's float32 GEMM, one column
         for with_intensity, every in ((False, shape),
                                       (True, shape + intensity_term(counts.sum(), np.log(cset.total_per_mw_sr)))):
-            keep, scores, best_shape = _entries_with_mass(cset, counts, with_intensity)
-            np.testing.assert_array_equal(keep, np.flatnonzero(every >= every.max() - MASS_CUT))
-            np.testing.assert_allclose(scores, every[keep], rtol=1e-12)
-            assert best_shape == pytest.approx(shape.max(), rel=1e-12)
+            for bounds in (None, _gemm_bounds(screen)):  # the PCA bounds, and the GEMM's
+                keep, scores, best_shape = _entries_with_mass(cset, counts, with_intensity, bounds)
+                np.testing.assert_array_equal(keep, np.flatnonzero(every >= every.max() - MASS_CUT))
+                np.testing.assert_allclose(scores, every[keep], rtol=1e-12)
+                assert best_shape == pytest.approx(shape.max(), rel=1e-12)
+
+
+def test_gemm_bound_holds_and_is_tight():
+    """The float32 GEMM's error bound covers the float64 scores, and is tight enough that a bright
+    window (1.5 million counts, bound 42 against MASS_CUT 20) has only a handful of entries scored exactly."""
+    cset = toy_set()
+    counts = np.random.default_rng(23).poisson(toy_window(4, 500, 1000, 500)).reshape(60).astype(float)
+    exact = cset.log_p.astype(np.float64) @ counts
+    bounds = _gemm_bounds(cset.log_p @ counts.astype(np.float32))
+    assert np.all(bounds.upper >= exact) and bounds.level <= exact.max() - MASS_CUT
+    assert _candidates(bounds, bounds.level).size <= 10
+
+
+def test_batch_agrees_with_one_window_at_a_time():
+    """estimate_poisson_batch (one GEMM for all windows) gives estimate_poisson's estimates to
+    rounding, bad windows included, and a flat likelihood's too."""
+    cset = toy_set()
+    rng = np.random.default_rng(24)
+    windows = [rng.poisson(toy_window(4, 500, 2000, 50)) for _ in range(3)]
+    windows += [rng.poisson(toy_window(22, 980, 3000, 0.5)), BAD_WINDOWS[0][0], rng.poisson(toy_window(4, 250, 3000, 15))]
+    numbers = ("tti_s", "standard_error_s", "interval_lower_s", "interval_upper_s", "confidence", "intensity_mw_sr",
+               "fit_cost", "range_m", "velocity_mps")
+    for one, batched in zip((estimate_poisson(w, cset) for w in windows), estimate_poisson_batch(windows, cset)):
+        for field in numbers:
+            assert getattr(batched, field) == pytest.approx(getattr(one, field), rel=1e-9, abs=1e-12, nan_ok=True)
+        assert replace(batched, **{f: getattr(one, f) for f in numbers + ("compute_time_s",)}) == one
 
 
 def test_posterior_summaries_are_consistent():

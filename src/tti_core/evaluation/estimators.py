@@ -24,7 +24,7 @@ from tti_core.estimate import TtiEstimate
 from tti_core.joint import METHOD as JOINT
 from tti_core.joint_eval import estimate_joint_draws
 from tti_core.param_match_poisson import METHOD as PM_POISSON
-from tti_core.param_match_poisson import estimate_poisson
+from tti_core.param_match_poisson import estimate_poisson_batch
 from tti_core.param_match_thesis import METHOD as PM_THESIS
 from tti_core.param_match_thesis import METHOD_EXHAUSTIVE as PM_EXHAUSTIVE
 from tti_core.param_match_thesis import estimate_coarse_to_fine, estimate_exhaustive
@@ -65,6 +65,12 @@ def _per_ring_window(match) -> Callable[[Draws, int], list[TtiEstimate]]:
     return estimate
 
 
+def _ring_windows_at_once(match_all) -> Callable[[Draws, int], list[TtiEstimate]]:
+    def estimate(draws: Draws, n: int) -> list[TtiEstimate]:
+        return match_all(draws.rings[:n], load_canonical_set())
+    return estimate
+
+
 def _per_window(fit, **options) -> Callable[[Draws, int], list[TtiEstimate]]:
     def estimate(draws: Draws, n: int) -> list[TtiEstimate]:
         return [fit(counts, draws.t_s, frame_period_s=FRAME_PERIOD_S, **options) for counts in draws.window[:n]]
@@ -74,7 +80,7 @@ def _per_window(fit, **options) -> Callable[[Draws, int], list[TtiEstimate]]:
 ESTIMATORS = {e.key: e for e in (
     Estimator("pm-thesis", PM_THESIS, "rings", "PM thesis (coarse-to-fine)", True,
               _per_ring_window(estimate_coarse_to_fine)),
-    Estimator("pm-poisson", PM_POISSON, "rings", "PM Poisson posterior", False, _per_ring_window(estimate_poisson)),
+    Estimator("pm-poisson", PM_POISSON, "rings", "PM Poisson posterior", False, _ring_windows_at_once(estimate_poisson_batch)),
     Estimator("cf-thesis", CF_THESIS, "window", "CF thesis (Newton-Raphson)", True, _per_window(fit_thesis)),
     Estimator("cf-profile", CF_PROFILE, "window", "CF profile likelihood", False, _per_window(fit_profile)),
     Estimator("pm-exhaustive", PM_EXHAUSTIVE, "rings", "PM thesis (exhaustive)", True,
