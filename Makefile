@@ -9,7 +9,7 @@ PKG_INPUTS := $(shell find src tti_msgs tti_ros tti_sensor_sim tti_estimator tti
 	\( -name package.xml -o -name setup.py -o -name setup.cfg -o -name CMakeLists.txt -o -name '*.msg' \
 	   -o -path '*/config/*' -o -path '*/resource/*' -o -path '*/launch/*' \) -not -path '*/__pycache__/*' 2>/dev/null)
 
-.PHONY: setup test test-all demo report bench clean
+.PHONY: setup test test-all demo report eval-thesis bench clean
 
 setup: $(STAMPS)/built
 
@@ -34,11 +34,13 @@ test-all: setup
 demo: setup
 	@scripts/run.sh ros2 run tti_bringup demo $(DEMO_ARGS)
 
-## report: docs/results/ from the campaigns (thesis-small and offgrid, 2 workers, checkpointed in build/eval/SET)
-# The thesis stand-in is thesis-small unless a full thesis campaign is in build/eval/thesis
-# (`tti-eval run --set thesis --workers 2 --checkpoint --out build/eval/thesis`); EVAL_THESIS_SET=NAME
-# picks one. A campaign runs again when its results are older than the sources its numbers come
-# from; the checkpoint then reuses every chunk computed by the same code (runner.code_digest).
+## report: docs/results/ from the campaigns, 2 workers, checkpointed in build/eval/SET: the thesis set
+## (the full one if `make eval-thesis` has run, else thesis-small), thesis-small with the joint
+## estimator, and offgrid
+# thesis-small and offgrid run again when their results are older than the sources their numbers
+# come from (the checkpoint then reuses every chunk computed by the same code: runner.code_digest).
+# The full thesis set (77 min on 2 cores) is only run by `make eval-thesis`, never as a side effect:
+# its results are reported as they are. EVAL_THESIS_SET=NAME picks the thesis stand-in.
 EVAL_DIR := build/eval
 EVAL_THESIS_SET ?= $(if $(wildcard $(EVAL_DIR)/thesis/results.csv),thesis,thesis-small)
 EVAL_WORKERS ?= 2
@@ -46,9 +48,18 @@ EVAL_ESTIMATORS ?= pm-thesis,pm-poisson,cf-thesis,cf-profile,joint
 EVAL_SOURCES := $(filter-out $(addprefix src/tti_core/evaluation/,cli.py figures.py report.py results.py), \
 	$(shell find src/tti_core -name '*.py' -not -path '*/__pycache__/*'))
 
-report: setup $(EVAL_DIR)/$(EVAL_THESIS_SET)/results.csv $(EVAL_DIR)/offgrid/results.csv
+report: setup $(EVAL_DIR)/thesis-small/results.csv $(EVAL_DIR)/offgrid/results.csv \
+		| $(EVAL_DIR)/$(EVAL_THESIS_SET)/results.csv
 	@scripts/run.sh tti-eval report --thesis $(EVAL_DIR)/$(EVAL_THESIS_SET) --offgrid $(EVAL_DIR)/offgrid \
-		--bench bench/results/eval.json --out docs/results
+		--joint $(EVAL_DIR)/thesis-small --bench bench/results/eval.json --out docs/results
+
+## eval-thesis: the whole 24,300-case thesis set, the four thesis-study estimators (checkpointed)
+eval-thesis: setup
+	@scripts/run.sh tti-eval run --set thesis --workers $(EVAL_WORKERS) --checkpoint --no-progress \
+		--out $(EVAL_DIR)/thesis
+
+$(EVAL_DIR)/thesis/results.csv:
+	$(error no full thesis campaign in $(EVAL_DIR)/thesis: run `make eval-thesis` first)
 
 $(EVAL_DIR)/%/results.csv: $(EVAL_SOURCES) | setup
 	@scripts/run.sh tti-eval run --set $* --estimators $(EVAL_ESTIMATORS) --workers $(EVAL_WORKERS) --checkpoint \

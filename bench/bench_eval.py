@@ -1,8 +1,10 @@
 """Cost of the evaluation campaign on one core: per estimator call, per case overhead, projection.
 
-Usage: python bench/bench_eval.py [--cases N] [--reps N]
-Draws fast-path windows for N cases sampled uniformly from the thesis set (DESIGN 8), times every
-estimator of the registry on them after a warm-up (one BLAS thread), times the campaign's own
+Usage: python bench/bench_eval.py [--cases N]
+Draws fast-path windows for N cases sampled uniformly from the thesis set (DESIGN 8), as many a
+case as the thesis set gives each estimator (50 ring windows, 100 rho windows: an estimator that
+batches across a case's repetitions is timed as the campaign runs it), times every estimator of
+the registry on them after a warm-up (one BLAS thread), times the campaign's own
 per-case work (noiseless means, Cramer-Rao bounds, draws) on whole chunks, and projects the full
 set's CPU time: sum over estimators of (calls in the set) x (mean cost per call), plus the
 overhead. It also times the products that batch entry points across repetitions would turn
@@ -23,7 +25,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from tti_core.canonical_set import load_canonical_set  # noqa: E402
-from tti_core.evaluation.cases import thesis_set  # noqa: E402
+from tti_core.evaluation.cases import THESIS_REPS_RINGS, THESIS_REPS_WINDOW, thesis_set  # noqa: E402
 from tti_core.evaluation.crlb import tti_bounds  # noqa: E402
 from tti_core.evaluation.estimators import DEFAULT_KEYS, ESTIMATORS  # noqa: E402
 from tti_core.evaluation.runner import chunks  # noqa: E402
@@ -42,12 +44,14 @@ def sample_draws(cases, reps: int):
     return out
 
 
-def estimator_costs(draws, reps: int, keys) -> dict:
-    """Mean and median seconds per call of each estimator over all sampled windows."""
+def estimator_costs(draws, keys) -> dict:
+    """Mean and median seconds per call of each estimator over all sampled windows (a case's
+    windows in one call, as many as the thesis set gives the estimator's stream)."""
     out = {}
     for key in keys:
         est = ESTIMATORS[key]
-        est.estimate(draws[0], 1)  # warm-up: loads the set, builds memoized views
+        reps = est.reps(THESIS_REPS_RINGS, THESIS_REPS_WINDOW)
+        est.estimate(draws[0], 2)  # warm-up: loads the set, builds memoized views
         per_call = []
         for d in draws:
             start = time.perf_counter()
@@ -110,24 +114,24 @@ def _timed(fn) -> float:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cases", type=int, default=150, help="thesis cases sampled uniformly")
-    parser.add_argument("--reps", type=int, default=4, help="windows per sampled case")
+    parser.add_argument("--cases", type=int, default=40, help="thesis cases sampled uniformly")
     parser.add_argument("--chunks", type=int, default=4, help="chunks timed for the per-case overhead")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(2026)
     full = thesis_set()
     sample = [full[i] for i in rng.choice(len(full), args.cases, replace=False)]
     cset = load_canonical_set()
-    draws = sample_draws(sample, args.reps)
+    draws = sample_draws(sample, max(THESIS_REPS_RINGS, THESIS_REPS_WINDOW))
     keys = list(DEFAULT_KEYS) + [k for k in ESTIMATORS if k not in DEFAULT_KEYS]
-    costs = estimator_costs(draws, args.reps, keys)
+    costs = estimator_costs(draws, keys)
     overhead = overhead_per_case(full, args.chunks, rng)
     calls = {k: sum(ESTIMATORS[k].reps(c.reps_rings, c.reps_window) for c in full) for k in keys}
     cpu_s = {k: calls[k] * costs[k]["mean_ms"] / 1e3 for k in keys}
     overhead_s = len(full) * sum(overhead.values())
     default_cpu_s = sum(cpu_s[k] for k in DEFAULT_KEYS) + overhead_s
     result = {
-        "sample": {"cases": args.cases, "reps": args.reps, "seed": 2026},
+        "sample": {"cases": args.cases, "reps_rings": THESIS_REPS_RINGS, "reps_window": THESIS_REPS_WINDOW,
+                   "seed": 2026},
         "estimator_cost": costs,
         "overhead_s_per_case": overhead,
         "thesis_set_calls": calls,

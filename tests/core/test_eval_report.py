@@ -18,6 +18,8 @@ def campaigns(tmp_path_factory):
     assert main(["run", "--set", "offgrid", "--where", "intensity_mw_sr=50", "--where", "velocity_mps=615",
                  "--where", "range_m=1262,3371", "--estimators", "pm-thesis,cf-thesis", "--out", str(root / "offgrid")]
                 + common) == 0
+    assert main(["run", "--set", "thesis-cells", "--where", "atmosphere=5", "--where", "velocity_mps=500",
+                 "--estimators", "pm-poisson,cf-profile,joint", "--out", str(root / "joint")] + common) == 0
     return root
 
 
@@ -44,6 +46,19 @@ def test_report_writes_small_figures_and_a_summary_with_the_thesis_numbers(campa
     assert len(data["design8_cells"]) == 8 and data["offgrid"]
     with gzip.open(out / "thesis_results.csv.gz", "rt") as f:
         assert f.read() == (campaigns / "thesis" / "results.csv").read_text()
+
+
+def test_report_compares_the_joint_estimator_on_its_own_campaign(campaigns, tmp_path):
+    """A thesis run without the joint estimator, and a cut that ran it: the joint section comes from the cut."""
+    out = tmp_path / "results"
+    names = {p.name for p in build_report(campaigns / "thesis", None, out, joint_dir=campaigns / "joint")}
+    assert {"joint_rms_over_crlb.png", "joint_coverage.png", "joint_results.csv.gz"} <= names
+    summary = (out / "summary.md").read_text()
+    assert "## The joint estimator beside the single-stream ones (thesis-cells, 2 cases)" in summary
+    assert "- `joint` has a lower pooled rms than `pm-poisson` and `cf-profile` on " in summary
+    data = json.loads((out / "summary.json").read_text())
+    assert {h["estimator"] for h in data["joint_headline"]} == {"pm-poisson", "cf-profile", "joint"}
+    assert "joint" not in {h["estimator"] for h in data["headline"]}
 
 
 @pytest.mark.slow

@@ -4,7 +4,7 @@
                [--estimators K1,K2] [--path fast|full] [--workers N | --scheduler ADDR]
                [--out DIR] [--checkpoint] [--no-progress]
   tti-eval cases --set NAME [--where ...] [--reps N] --out FILE
-  tti-eval report --thesis DIR [--offgrid DIR] [--full DIR] [--bench FILE] [--out DIR]
+  tti-eval report --thesis DIR [--offgrid DIR] [--full DIR] [--joint DIR] [--bench FILE] [--out DIR]
   tti-eval list
 
 Bad input (a cases file with an unknown column, a value out of range, no rows; an unknown
@@ -58,6 +58,8 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--full", type=Path, default=None,
                         help="output directory of a `run --path full` on cases of the thesis set (fast vs full)")
     report.add_argument("--bench", type=Path, default=None, help="bench/results/eval.json (steady-state costs)")
+    report.add_argument("--joint", type=Path, default=None,
+                        help="output directory of a run with the joint estimator (e.g. --set thesis-small)")
     report.add_argument("--out", type=Path, default=Path("docs/results"))
     sub.add_parser("list", help="list the estimators and the named sets")
     return parser
@@ -122,7 +124,7 @@ def main(argv=None) -> int:
         if args.command == "report":
             from .report import build_report
 
-            for path in build_report(args.thesis, args.offgrid, args.out, args.full, args.bench):
+            for path in build_report(args.thesis, args.offgrid, args.out, args.full, args.bench, args.joint):
                 print(f"wrote {path}")
             return 0
         for key, est in ESTIMATORS.items():

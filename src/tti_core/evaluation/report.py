@@ -1,7 +1,9 @@
 """`tti-eval report`: docs/results/ from campaign directories: figures, tables, summary.md.
 
 Inputs are the output directories of `tti-eval run --set thesis` (required), `--set offgrid` and
-a full-path run on a subset (optional; its cases are matched by label to the thesis run's), and
+a full-path run on a subset (optional; its cases are matched by label to the thesis run's), a
+campaign with the joint estimator (optional, e.g. thesis-small: where the thesis run is the full
+set of the four thesis-study estimators, the joint one is compared on that cut), and
 bench/results/eval.json (optional: steady-state costs and batching measurements). Every
 number written is computed here from those files; the thesis's own numbers (DESIGN 8, table 4.1,
 5.2.3) are quoted beside ours as constants with their source.
@@ -187,11 +189,29 @@ def build_figures(rows, out: Path) -> list[Path]:
     ]
 
 
+def joint_section(rows, meta: dict, out: Path) -> tuple[list[str], list[Path]]:
+    """The joint estimator against the single-stream ones on a campaign that ran it: headline,
+    paired wins, and its rms/CRLB and coverage figures."""
+    labels = _labels(rows)
+    labels.pop("pm-exhaustive", None)
+    intervals = {k: l for k, l in labels.items() if any(r["n_interval"] for r in rows if r["estimator"] == k)}
+    paths = [figures.against_bound(rows, labels, f"rms over the Cramer-Rao bound, {meta.get('source')} (median over "
+                                   "atmospheres)", out / "joint_rms_over_crlb.png"),
+             figures.coverage(rows, intervals, INTERVAL_LEVEL, f"Coverage of the 90 % intervals, {meta.get('source')} "
+                              "(shaded: exact 95 % band)", out / "joint_coverage.png")]
+    lines = [f"## The joint estimator beside the single-stream ones ({meta.get('source')}, {meta.get('cases')} cases)",
+             "", "The same campaign's draws for every estimator; columns as in the headline.", ""]
+    lines += headline_table(headline(rows)) + [""] + win_lines(rows, "(velocity, intensity, range) cells") + [""]
+    return lines, paths
+
+
 def bench_lines(bench: dict) -> list[str]:
     """The bench's steady-state costs, projection and batching measurements (bench/bench_eval.py)."""
-    lines = ["### Steady-state cost per call and what batching would buy (bench/bench_eval.py)", "",
-             f"One core, one BLAS thread, {bench['sample']['cases']} thesis cases sampled uniformly, "
-             f"{bench['sample']['reps']} windows each; load average during the bench "
+    sample = bench["sample"]
+    lines = ["### Steady-state cost per call, and the products batched across a case (bench/bench_eval.py)", "",
+             f"One core, one BLAS thread, {sample['cases']} thesis cases sampled uniformly, "
+             f"{sample['reps_rings']} ring and {sample['reps_window']} rho windows each (an estimator gets a case's "
+             "windows in one call, as in the campaign); load average during the bench "
              f"{bench['machine']['load_average'][0]:.1f} on 2 cores.", ""]
     rows = [[k, f"{c['mean_ms']:.2f}", f"{c['median_ms']:.2f}", f"{c['p90_ms']:.2f}",
              f"{bench['thesis_set_calls'][k]:,}", f"{bench['projected_cpu_s'][k] / 60:.0f}"]
@@ -240,7 +260,7 @@ def summary_tables(rows, offgrid_rows=()) -> dict:
 
 def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreement: list[dict],
                      figure_paths: list[Path], bench: dict | None = None, offgrid_rows=(),
-                     tables: dict | None = None) -> str:
+                     tables: dict | None = None, joint_lines: list[str] = ()) -> str:
     """summary.md: how the campaign ran, the headline per estimator, the thesis's numbers beside ours
     (tables: summary_tables(rows, offgrid_rows), computed here when not given)."""
     tables = tables or summary_tables(rows, offgrid_rows)
@@ -310,6 +330,7 @@ def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreem
                         [[f"{j:g} mW/sr"] + [f"{t:g} / {_fmt(o, '.1f')}" for t, o in zip(THESIS_TABLE_4_1[j], table[j])]
                          for j in table])
         lines.append("")
+    lines += list(joint_lines)
     if offgrid:
         lines += ["## Off the canonical grid (thesis 3.6.1, 5.2.3)", "",
                   "Settings X1..X7 (docs/evaluation.md): atmospheres between and beyond the canonical ones, "
@@ -340,7 +361,8 @@ def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreem
     return "\n".join(lines)
 
 
-def build_report(thesis_dir, offgrid_dir=None, out_dir="docs/results", full_dir=None, bench_path=None) -> list[Path]:
+def build_report(thesis_dir, offgrid_dir=None, out_dir="docs/results", full_dir=None, bench_path=None,
+                 joint_dir=None) -> list[Path]:
     """Write docs/results: PNGs, summary.md, summary.json and the results tables; return the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -356,12 +378,16 @@ def build_report(thesis_dir, offgrid_dir=None, out_dir="docs/results", full_dir=
                                      out / "offgrid.png"))
     agreement = fast_vs_full(rows, read_rows(full_dir)) if full_dir else []
     bench = json.loads(Path(bench_path).read_text()) if bench_path else None
+    joint_rows = read_rows(joint_dir) if joint_dir else []
+    joint_lines, joint_paths = joint_section(joint_rows, read_meta(joint_dir), out) if joint_rows else ([], [])
+    paths += joint_paths
     tables = summary_tables(rows, offgrid_rows)
     (out / "summary.md").write_text(summary_markdown(rows, timing, meta, offgrid, agreement, paths, bench,
-                                                     offgrid_rows, tables))
-    summary = {"meta": meta, "timing": timing, "bench": bench, **tables, "offgrid": offgrid, "fast_vs_full": agreement}
+                                                     offgrid_rows, tables, joint_lines))
+    summary = {"meta": meta, "timing": timing, "bench": bench, **tables, "offgrid": offgrid, "fast_vs_full": agreement,
+               "joint_headline": headline(joint_rows) if joint_rows else []}
     written = paths + [out / "summary.md", _write_json(summary, out / "summary.json")]
-    for name, source in (("thesis", thesis_dir), ("offgrid", offgrid_dir), ("full", full_dir)):
+    for name, source in (("thesis", thesis_dir), ("offgrid", offgrid_dir), ("full", full_dir), ("joint", joint_dir)):
         if source:
             target = out / f"{name}_results.csv.gz"
             with (Path(source) / "results.csv").open("rb") as src, target.open("wb") as raw, \
