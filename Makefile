@@ -39,7 +39,7 @@ demo: setup
 ## estimator, and offgrid
 # thesis-small and offgrid run again when their results are older than the sources their numbers
 # come from (the checkpoint then reuses every chunk computed by the same code: runner.code_digest).
-# The full thesis set (77 min on 2 cores) is only run by `make eval-thesis`, never as a side effect:
+# The full thesis set (92 min on 2 cores) is only run by `make eval-thesis`, never as a side effect:
 # its results are reported as they are. EVAL_THESIS_SET=NAME picks the thesis stand-in.
 EVAL_DIR := build/eval
 EVAL_THESIS_SET ?= $(if $(wildcard $(EVAL_DIR)/thesis/results.csv),thesis,thesis-small)

@@ -1,4 +1,5 @@
 """`tti-eval report`: figures, tables and summary.md from campaign directories, every number computed."""
+import csv
 import gzip
 import json
 
@@ -6,7 +7,10 @@ import pytest
 
 from tti_core.evaluation.cli import main
 from tti_core.evaluation.figures import MAX_BYTES
+from tti_core.evaluation import report
+from tti_core.evaluation.metrics import group, pool
 from tti_core.evaluation.report import THESIS_CF_RMS_S, THESIS_TABLE_4_1, build_report
+from tti_core.evaluation.results import read_rows
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +63,24 @@ def test_report_compares_the_joint_estimator_on_its_own_campaign(campaigns, tmp_
     data = json.loads((out / "summary.json").read_text())
     assert {h["estimator"] for h in data["joint_headline"]} == {"pm-poisson", "cf-profile", "joint"}
     assert "joint" not in {h["estimator"] for h in data["headline"]}
+
+
+def test_a_large_results_table_is_written_pooled_per_cell(campaigns, tmp_path, monkeypatch):
+    """Over MAX_TABLE_BYTES the per-case table gives way to one row per estimator and cell, pooled
+    over the atmospheres as metrics.pool pools them."""
+    monkeypatch.setattr(report, "MAX_TABLE_BYTES", 100)
+    out = tmp_path / "results"
+    names = {p.name for p in build_report(campaigns / "thesis", None, out)}
+    assert "thesis_cells.csv.gz" in names and "thesis_results.csv.gz" not in names
+    with gzip.open(out / "thesis_cells.csv.gz", "rt") as f:
+        cells = list(csv.DictReader(f))
+    rows = read_rows(campaigns / "thesis")
+    assert len(cells) == len(group(rows, "estimator", "velocity_mps", "intensity_mw_sr", "range_m"))
+    first = cells[0]
+    members = [r for r in rows if r["estimator"] == first["estimator"] and r["velocity_mps"] == float(first["velocity_mps"])
+               and r["range_m"] == float(first["range_m"]) and r["intensity_mw_sr"] == float(first["intensity_mw_sr"])]
+    assert int(first["cases"]) == len(members) == 3  # the three atmospheres of the campaign
+    assert float(first["rms_s"]) == pytest.approx(pool(members)["rms_s"], rel=1e-6)
 
 
 @pytest.mark.slow

@@ -80,7 +80,8 @@ def _per_window(fit, **options) -> Callable[[Draws, int], list[TtiEstimate]]:
 ESTIMATORS = {e.key: e for e in (
     Estimator("pm-thesis", PM_THESIS, "rings", "PM thesis (coarse-to-fine)", True,
               _per_ring_window(estimate_coarse_to_fine)),
-    Estimator("pm-poisson", PM_POISSON, "rings", "PM Poisson posterior", False, _ring_windows_at_once(estimate_poisson_batch)),
+    Estimator("pm-poisson", PM_POISSON, "rings", "PM Poisson posterior", False,
+              _ring_windows_at_once(estimate_poisson_batch)),
     Estimator("cf-thesis", CF_THESIS, "window", "CF thesis (Newton-Raphson)", True, _per_window(fit_thesis)),
     Estimator("cf-profile", CF_PROFILE, "window", "CF profile likelihood", False, _per_window(fit_profile)),
     Estimator("pm-exhaustive", PM_EXHAUSTIVE, "rings", "PM thesis (exhaustive)", True,

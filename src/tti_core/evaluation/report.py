@@ -13,7 +13,6 @@ from __future__ import annotations
 import gzip
 import json
 import math
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +21,7 @@ from . import figures
 from .cases import THESIS_CELLS, THESIS_INTENSITIES_MW_SR, THESIS_VELOCITIES_MPS
 from .estimators import ESTIMATORS
 from .metrics import RULE_OF_THUMB, group, pool
-from .results import read_meta, read_rows, read_timing
+from .results import csv_text, read_meta, read_rows, read_timing
 
 #: Thesis 5.2.1 / 5.2.2 (DESIGN 8): rms (s) at 50 mW/sr per (velocity m/s, range m); CF over converged runs.
 THESIS_PM_RMS_S = {(500.0, 2000.0): 0.3, (500.0, 1000.0): 0.1, (250.0, 2000.0): 0.7, (250.0, 1000.0): 0.4,
@@ -35,6 +34,13 @@ THESIS_TABLE_4_1 = {5.0: (40.5, 55.4, 63.3, 67.1), 15.0: (48.1, 65.1, 73.3, 76.8
 #: Thesis 5.2.3: CPU seconds per estimate on a DEC Alpha, PM and CF.
 THESIS_CPU_S = {"rings": 1.0, "window": 0.3}
 INTERVAL_LEVEL = 0.90
+#: Largest gzipped per-case results table the report writes (beyond it: the table pooled per cell).
+MAX_TABLE_BYTES = 1_000_000
+#: Columns of NAME_cells.csv.gz: the cell, then metrics.pool's figures.
+CELL_COLUMNS = ("estimator", "velocity_mps", "intensity_mw_sr", "range_m", "tti_s", "cases", "reps",
+                "valid_fraction", "mean_tti_s", "bias_s", "rms_s", "within_20pct", "at_bound_fraction",
+                "rms_interior_s", "n_interval", "coverage", "coverage_low", "coverage_high",
+                "median_interval_width_s", "zms", "mean_confidence", "median_rms_over_crlb")
 
 
 def _fmt(x, spec: str = ".2f") -> str:
@@ -50,6 +56,14 @@ def _labels(rows, stream: str | None = None) -> dict[str, str]:
     """Estimator key -> label of the keys present in rows (registry order), optionally of one stream."""
     present = {r["estimator"] for r in rows}
     return {k: e.label for k, e in ESTIMATORS.items() if k in present and (stream is None or e.stream == stream)}
+
+
+def _compared(rows) -> tuple[dict[str, str], dict[str, str]]:
+    """Labels of the estimators the figures compare (all present but pm-exhaustive, the thesis's
+    reference), and of those among them with intervals."""
+    labels = _labels(rows)
+    labels.pop("pm-exhaustive", None)
+    return labels, {k: l for k, l in labels.items() if any(r["n_interval"] for r in rows if r["estimator"] == k)}
 
 
 def headline(rows) -> list[dict]:
@@ -157,8 +171,7 @@ def build_figures(rows, out: Path) -> list[Path]:
     """The PNGs of the thesis set (thesis 3.8 to 3.14, 4.10 to 4.14, rms/CRLB, coverage)."""
     pm, cf = _labels(rows, "rings"), _labels(rows, "window")
     pm.pop("pm-exhaustive", None)
-    both = {**pm, **cf, **_labels(rows, "both")}  # the joint estimator, if the campaign ran it
-    intervals = {k: l for k, l in both.items() if any(r["n_interval"] for r in rows if r["estimator"] == k)}
+    both, intervals = _compared(rows)
     ms = "mean TTI estimate (s)"
     return [
         figures.by_velocity(rows, pm, "mean_tti_s", ms, "Parameter matching: mean TTI estimate vs TTI (cf. thesis fig. 3.8)",
@@ -189,19 +202,17 @@ def build_figures(rows, out: Path) -> list[Path]:
     ]
 
 
-def joint_section(rows, meta: dict, out: Path) -> tuple[list[str], list[Path]]:
-    """The joint estimator against the single-stream ones on a campaign that ran it: headline,
-    paired wins, and its rms/CRLB and coverage figures."""
-    labels = _labels(rows)
-    labels.pop("pm-exhaustive", None)
-    intervals = {k: l for k, l in labels.items() if any(r["n_interval"] for r in rows if r["estimator"] == k)}
+def joint_section(rows, heads: list[dict], meta: dict, out: Path) -> tuple[list[str], list[Path]]:
+    """The joint estimator against the single-stream ones on a campaign that ran it (heads: its
+    headline): the headline, paired wins, and its rms/CRLB and coverage figures."""
+    labels, intervals = _compared(rows)
     paths = [figures.against_bound(rows, labels, f"rms over the Cramer-Rao bound, {meta.get('source')} (median over "
                                    "atmospheres)", out / "joint_rms_over_crlb.png"),
              figures.coverage(rows, intervals, INTERVAL_LEVEL, f"Coverage of the 90 % intervals, {meta.get('source')} "
                               "(shaded: exact 95 % band)", out / "joint_coverage.png")]
     lines = [f"## The joint estimator beside the single-stream ones ({meta.get('source')}, {meta.get('cases')} cases)",
              "", "The same campaign's draws for every estimator; columns as in the headline.", ""]
-    lines += headline_table(headline(rows)) + [""] + win_lines(rows, "(velocity, intensity, range) cells") + [""]
+    lines += headline_table(heads) + [""] + win_lines(rows, "(velocity, intensity, range) cells") + [""]
     return lines, paths
 
 
@@ -361,6 +372,32 @@ def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreem
     return "\n".join(lines)
 
 
+def _gzip(data: bytes) -> bytes:
+    return gzip.compress(data, compresslevel=9, mtime=0)  # mtime 0: reproducible
+
+
+def _results_table(name: str, source: Path, rows: list[dict], out: Path) -> Path:
+    """NAME_results.csv.gz: the campaign's per-case results (rows, read from source); when that is over MAX_TABLE_BYTES
+    (the full thesis set: 6 MB), NAME_cells.csv.gz instead: pooled per estimator and (v, J, R)
+    cell over the atmospheres, the grain of the figures (the per-case file stays in the campaign
+    directory, and a rerun reproduces it byte for byte)."""
+    data = _gzip((source / "results.csv").read_bytes())
+    if len(data) <= MAX_TABLE_BYTES:
+        target = out / f"{name}_results.csv.gz"
+        target.write_bytes(data)
+        return target
+    cells = []
+    for (key, velocity, intensity, range_m), members in group(rows, "estimator", "velocity_mps", "intensity_mw_sr",
+                                                             "range_m").items():
+        p = pool(members)
+        cells.append({"estimator": key, "velocity_mps": velocity, "intensity_mw_sr": intensity, "range_m": range_m,
+                      "tti_s": members[0]["tti_s"], **p, "coverage_low": p["coverage_band"][0],
+                      "coverage_high": p["coverage_band"][1]})
+    target = out / f"{name}_cells.csv.gz"
+    target.write_bytes(_gzip(csv_text(cells, CELL_COLUMNS).encode()))
+    return target
+
+
 def build_report(thesis_dir, offgrid_dir=None, out_dir="docs/results", full_dir=None, bench_path=None,
                  joint_dir=None) -> list[Path]:
     """Write docs/results: PNGs, summary.md, summary.json and the results tables; return the paths."""
@@ -376,22 +413,22 @@ def build_report(thesis_dir, offgrid_dir=None, out_dir="docs/results", full_dir=
         paths.append(figures.offgrid(offgrid_rows, _labels(offgrid_rows), settings,
                                      "Off the canonical grid: rms over CRLB and availability per setting",
                                      out / "offgrid.png"))
-    agreement = fast_vs_full(rows, read_rows(full_dir)) if full_dir else []
+    full_rows = read_rows(full_dir) if full_dir else []
+    agreement = fast_vs_full(rows, full_rows) if full_rows else []
     bench = json.loads(Path(bench_path).read_text()) if bench_path else None
     joint_rows = read_rows(joint_dir) if joint_dir else []
-    joint_lines, joint_paths = joint_section(joint_rows, read_meta(joint_dir), out) if joint_rows else ([], [])
+    joint_heads = headline(joint_rows) if joint_rows else []
+    joint_lines, joint_paths = joint_section(joint_rows, joint_heads, read_meta(joint_dir), out) if joint_rows \
+        else ([], [])
     paths += joint_paths
     tables = summary_tables(rows, offgrid_rows)
     (out / "summary.md").write_text(summary_markdown(rows, timing, meta, offgrid, agreement, paths, bench,
                                                      offgrid_rows, tables, joint_lines))
     summary = {"meta": meta, "timing": timing, "bench": bench, **tables, "offgrid": offgrid, "fast_vs_full": agreement,
-               "joint_headline": headline(joint_rows) if joint_rows else []}
+               "joint_headline": joint_heads}
     written = paths + [out / "summary.md", _write_json(summary, out / "summary.json")]
-    for name, source in (("thesis", thesis_dir), ("offgrid", offgrid_dir), ("full", full_dir), ("joint", joint_dir)):
+    for name, source, source_rows in (("thesis", thesis_dir, rows), ("offgrid", offgrid_dir, offgrid_rows),
+                                      ("full", full_dir, full_rows), ("joint", joint_dir, joint_rows)):
         if source:
-            target = out / f"{name}_results.csv.gz"
-            with (Path(source) / "results.csv").open("rb") as src, target.open("wb") as raw, \
-                    gzip.GzipFile(fileobj=raw, mode="wb", compresslevel=9, mtime=0) as dst:  # mtime 0: reproducible
-                shutil.copyfileobj(src, dst)
-            written.append(target)
+            written.append(_results_table(name, Path(source), source_rows, out))
     return written

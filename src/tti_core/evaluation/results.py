@@ -8,6 +8,7 @@ NaN is null and infinities are the strings "inf" / "-inf".
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import platform
@@ -54,12 +55,18 @@ def _parse(column: str, text):
     return float(text)
 
 
+def csv_text(rows: list[dict], columns) -> str:
+    """rows as CSV text with a header, floats to 7 significant digits."""
+    out = io.StringIO(newline="")
+    writer = csv.writer(out)
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([_cell(row[c]) for c in columns])
+    return out.getvalue()
+
+
 def write_csv(rows: list[dict], columns, path: Path) -> Path:
-    with path.open("w", newline="") as out:
-        writer = csv.writer(out)
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow([_cell(row[c]) for c in columns])
+    path.write_text(csv_text(rows, columns), newline="")
     return path
 
 
