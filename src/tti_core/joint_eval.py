@@ -1,5 +1,7 @@
 """Campaign hooks of the joint estimator and the tracker (issue 9 item 4).
 
+- `estimate_joint_continuous_draws(draws, n)`: the same for "joint-cont" (joint_continuous.py), on
+  JOINT_CONTINUOUS_REPS repetitions a case (it costs 30 to 100 times joint's time).
 - `estimate_joint_draws(draws, n)`: the evaluation registry's adapter for "joint" (stream "both"):
   like the parameter matcher's canonical set, the model is the boresight one (the campaign's
   Draws carry no AOA); a node builds the model of its own AOA.
@@ -19,6 +21,7 @@ from .estimate import TtiEstimate
 from .evaluation.sampling import Draws, draw_fast
 from .evaluation.signals import FRAME_PERIOD_S, FRAMES_PER_BIN, N_BINS, StreamMeans, signal_model, stream_means
 from .joint import estimate_joint
+from .joint_continuous import continuous_model, estimate_joint_continuous
 from .joint_model import default_model
 from .tracker import TtiTracker
 
@@ -29,6 +32,16 @@ def estimate_joint_draws(draws: Draws, n: int) -> list[TtiEstimate]:
     """The joint estimate of each of the first n repetitions of a case's draws."""
     model = default_model()
     return [estimate_joint(draws.rings[k], draws.window[k], model) for k in range(n)]
+
+
+#: Repetitions a case for joint/continuous in campaigns (about 0.1 to 0.6 s a window).
+JOINT_CONTINUOUS_REPS = 10
+
+
+def estimate_joint_continuous_draws(draws: Draws, n: int) -> list[TtiEstimate]:
+    """The joint/continuous estimate of each of the first n repetitions (boresight model, as joint)."""
+    model = continuous_model()
+    return [estimate_joint_continuous(draws.rings[k], draws.window[k], model) for k in range(n)]
 
 
 @dataclass(frozen=True)

@@ -265,7 +265,7 @@ def posterior_cells(model: JointModel, mode: str, counts: np.ndarray) -> tuple[C
     return cells, scored, intensity
 
 
-def _marginal_cdf(w, x, hx) -> tuple[np.ndarray, np.ndarray]:
+def marginal_cdf(w, x, hx) -> tuple[np.ndarray, np.ndarray]:
     """Knots and CDF (linear between knots) of the mixture of uniforms on [x - hx/2, x + hx/2].
 
     Cells of one width on one lattice (the coarse quadrature) sum into a histogram; others are
@@ -297,7 +297,7 @@ def tti_summary(cells: Cells, interval_level: float, band: float) -> tuple[float
     half = hx / 2
     mean = float(w @ (np.exp(x) * np.sinh(half) / half))
     second = float(w @ (np.exp(2 * x) * np.sinh(hx) / hx))
-    knots, cdf = _marginal_cdf(w, x, hx)
+    knots, cdf = marginal_cdf(w, x, hx)
     tail = (1 - interval_level) / 2
     lower, upper = np.exp(np.interp([tail, 1 - tail], cdf, knots))
     inside = np.interp(np.log([(1 - band) * mean, (1 + band) * mean]), knots, cdf)

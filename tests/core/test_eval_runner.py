@@ -96,3 +96,16 @@ def test_the_joint_estimator_runs_from_the_registry_on_both_streams(capsys):
         assert (row["estimator"], row["method"], row["stream"], row["reps"]) == ("joint", "joint/poisson", "both", 3)
         assert row["n_valid"] >= 1 and math.isfinite(row["rms_s"]) and row["rms_s"] < row["tti_s"]
         assert row["crlb_s"] == bound["crlb_joint_s"]  # held against the bound of both streams' data
+
+
+def test_joint_continuous_runs_on_at_most_its_repetition_cap():
+    from tti_core.evaluation.estimators import ESTIMATORS
+    from tti_core.joint_eval import JOINT_CONTINUOUS_REPS
+
+    est = ESTIMATORS["joint-cont"]
+    assert est.reps(50, 100) == JOINT_CONTINUOUS_REPS and est.reps(2, 3) == 3 and "joint-cont" not in DEFAULT_KEYS
+    result = run(with_reps(CASES[:1], 2), ["joint-cont"], workers=1, progress=False)
+    (row,) = result.rows
+    assert (row["method"], row["stream"], row["reps"]) == ("joint/continuous", "both", 2)
+    assert result.calls == {"joint-cont": 2}
+    assert row["n_valid"] >= 1 and math.isfinite(row["rms_s"]) and row["rms_s"] < row["tti_s"]

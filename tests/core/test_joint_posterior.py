@@ -1,7 +1,7 @@
 """The quadrature's reading of the ln T marginal: a mixture of uniform cells, read exactly."""
 import numpy as np
 
-from tti_core.joint_posterior import Cells, _marginal_cdf, tti_summary
+from tti_core.joint_posterior import Cells, marginal_cdf, tti_summary
 
 
 def test_lattice_histogram_and_sorted_merge_give_the_same_cdf():
@@ -9,8 +9,8 @@ def test_lattice_histogram_and_sorted_merge_give_the_same_cdf():
     x = np.round(rng.uniform(0, 1, 50) / 0.05) * 0.05  # a lattice, with repeated points
     w = rng.uniform(size=50)
     w /= w.sum()
-    hist = _marginal_cdf(w, x, np.full(50, 0.05))
-    merged = _marginal_cdf(w, x, np.where(np.arange(50) == 0, 0.05 * (1 + 1e-9), 0.05))  # forces the merge
+    hist = marginal_cdf(w, x, np.full(50, 0.05))
+    merged = marginal_cdf(w, x, np.where(np.arange(50) == 0, 0.05 * (1 + 1e-9), 0.05))  # forces the merge
     q = np.linspace(-0.1, 1.1, 97)
     np.testing.assert_allclose(np.interp(q, *hist), np.interp(q, *merged), atol=1e-8)
 

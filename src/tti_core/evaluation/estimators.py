@@ -22,7 +22,8 @@ from tti_core.curve_fit_thesis import METHOD as CF_THESIS
 from tti_core.curve_fit_thesis import fit_thesis
 from tti_core.estimate import TtiEstimate
 from tti_core.joint import METHOD as JOINT
-from tti_core.joint_eval import estimate_joint_draws
+from tti_core.joint_continuous import METHOD as JOINT_CONTINUOUS
+from tti_core.joint_eval import JOINT_CONTINUOUS_REPS, estimate_joint_continuous_draws, estimate_joint_draws
 from tti_core.param_match_poisson import METHOD as PM_POISSON
 from tti_core.param_match_poisson import estimate_poisson_batch
 from tti_core.param_match_thesis import METHOD as PM_THESIS
@@ -48,6 +49,7 @@ class Estimator:
     label: str
     thesis: bool
     estimate: Callable[[Draws, int], list[TtiEstimate]]
+    max_reps: int | None = None  # a slow estimator runs on at most this many of a case's repetitions
 
     @property
     def crlb_stream(self) -> str:
@@ -55,7 +57,8 @@ class Estimator:
 
     def reps(self, reps_rings: int, reps_window: int) -> int:
         """How many of a case's repetitions this estimator runs on."""
-        return {"rings": reps_rings, "window": reps_window, "both": max(reps_rings, reps_window)}[self.stream]
+        n = {"rings": reps_rings, "window": reps_window, "both": max(reps_rings, reps_window)}[self.stream]
+        return n if self.max_reps is None else min(n, self.max_reps)
 
 
 def _per_ring_window(match) -> Callable[[Draws, int], list[TtiEstimate]]:
@@ -87,6 +90,8 @@ ESTIMATORS = {e.key: e for e in (
     Estimator("pm-exhaustive", PM_EXHAUSTIVE, "rings", "PM thesis (exhaustive)", True,
               _per_ring_window(estimate_exhaustive)),
     Estimator("joint", JOINT, "both", "Joint rings + window", False, estimate_joint_draws),
+    Estimator("joint-cont", JOINT_CONTINUOUS, "both", "Joint, continuous atmosphere", False,
+              estimate_joint_continuous_draws, max_reps=JOINT_CONTINUOUS_REPS),
 )}
 #: What `tti-eval run` runs unless told otherwise: the thesis's two methods and the improved two
 #: (pm-exhaustive, the thesis's reference, and joint, which runs on the larger repetition count

@@ -255,7 +255,8 @@ def win_lines(rows, cells: str) -> list[str]:
     lines = []
     for improved, rivals, note in (("pm-poisson", ("pm-thesis",), ""),
                                    ("cf-profile", ("cf-thesis",), " (`cf-thesis` over its converged runs only)"),
-                                   ("joint", ("pm-poisson", "cf-profile"), "")):
+                                   ("joint", ("pm-poisson", "cf-profile"), ""),
+                                   ("joint-cont", ("pm-poisson", "cf-profile"), ""), ("joint-cont", ("joint",), "")):
         share = paired_wins(rows, improved, *rivals)
         if math.isfinite(share):
             than = " and ".join(f"`{r}`" for r in rivals)

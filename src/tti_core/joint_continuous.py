@@ -1,0 +1,378 @@
+"""The joint estimator with a continuous atmosphere ("joint/continuous"), beside joint/poisson.
+
+Why. joint/poisson marginalizes over the 27 preset atmospheres. Bright windows pin the
+atmosphere far more finely than the presets' spacing (at 1.6 million counts the Fisher sd of
+ozone is 0.4 ppb and of ln visibility 0.015, against preset steps of 30 ppb and a factor 2.2),
+so off the presets its posterior sits on the nearest preset's TTI with a width that ignores the
+misfit (docs/joint_tracker.md: off-grid 90 % coverage 0.60). A denser preset lattice does not
+help (measured: 243 atmospheres, coverage 0.72 at 9x the cost).
+
+Prior: two parts. With mass PRESET_PRIOR_MASS the atmosphere is one of the 27 presets (equally
+likely): joint/poisson's model. Otherwise ozone is uniform over OZONE_PRIOR_PPB, ln visibility
+uniform over VISIBILITY_PRIOR_KM, and the arena one of the four (urban too). Range and velocity:
+uniform over the canonical box, as joint/poisson; ln J uniform (joint/poisson's intensity-range
+term is not applied to the continuous part). The data choose between the parts by their
+evidence: on a preset the continuous part pays an Occam factor (its prior volume over the
+posterior's) and the preset part keeps joint/poisson's precision; off the presets the preset
+part's misfit (tens of nats on bright windows) hands the posterior to the continuous part.
+
+Continuous part. The same likelihood (four disjoint annuli per 10 Hz bin, joint.py) with ozone o
+(ppb) and ln visibility s as parameters per arena; the means J h(T, v; o, s, arena) come from
+the exact physics (signal_model: the scattering table of that atmosphere, about 5 ms each) on a
+linearization that is refreshed:
+
+1. Seeds: joint/poisson's posterior. The SEEDS most probable presets with mass start a fit each
+   at their best cell (T, v, the preset's o, s, its arena); every other arena (urban has no
+   presets) starts at the overall best cell: the posterior can have peaks a few nats apart in
+   different arenas, and the preset lattice may hold only one of them. Seeds that reach one peak
+   count once; a fit within an sd of its peak and more than MASS_CUT + FLOOR_MARGIN below the
+   best peak so far is dropped.
+2. Outer step: the annulus tables of (o0, s0), (o0 + do, s0) and (o0, s0 + ds); ln h is taken
+   linear in (o, s) about (o0, s0) (ozone acts through an exponential attenuation).
+3. Inner: Fisher scoring with a backtracking line search on the log posterior in
+   (ln J, ln T, ln v, o, s) of that model; the tables are rebuilt at the new (o, s) until the
+   linearization point moves by less than SEARCH_TOLERANCE_SD posterior sds; the peaks with mass
+   go on to OUTER_TOLERANCE_SD.
+4. Laplace: each peak is a Gaussian in those coordinates (covariance: the inverse Fisher
+   information), weighted by its Laplace evidence and cut to the range-velocity box.
+
+The TTI posterior is the mixture of the two parts' ln T marginals (mean, sd, 90 % equal-tailed
+interval, P(|TTI - tti| <= 0.2 tti)); the message gives P(a preset atmosphere) and the fitted
+atmosphere. Where the Laplace step does not apply (no peak, or a ln T sd above
+PRESET_RESOLVED_SD: dim windows, whose broad posteriors the presets resolve and a Gaussian does
+not describe) the preset part is used alone, as the message says. Not modelled: the ozone and
+visibility box's truncation of a Laplace peak. Cost: 10 to 120 table builds, 0.1 to 0.7 s a
+window (bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+from scipy.special import gammaln, ndtr
+
+from . import constants as c
+from .atmosphere import N_PRESETS, Atmosphere, preset
+from .estimate import ConfidenceKind, Status, TtiEstimate, invalid
+from .joint import CONFIDENCE_FRACTION, INTERVAL_LEVEL, stream_cells, summarize
+from .joint_model import ANNULUS_RADII_DEG, AnnulusTables, JointModel, default_model
+from .joint_posterior import MASS_CUT, Cells, marginal_cdf, posterior_cells
+
+METHOD = "joint/continuous"
+#: Ozone prior [ppb]: the published boundary-layer range 5-150 ppb (physics-notes 1.2: smog
+#: episodes reach 100-150) from 0.
+OZONE_PRIOR_PPB = (0.0, 150.0)
+#: Visibility prior [km]: the LOWTRAN haze levels 5-50 km (physics-notes) widened to 3 km (the
+#: haziest air whose scattering table reaches the window's 6.7 km) and 100 km.
+VISIBILITY_PRIOR_KM = (3.0, 100.0)
+ARENAS = tuple(c.AEROSOL_MODELS)
+PRESET_ARENAS = ("rural", "desert", "maritime")  # preset n is arena PRESET_ARENAS[(n - 1) // 9]
+#: Annulus tables span (m): the window's ranges, 100 m at its end to 4500 + 1100 * 2 m at its start.
+TABLE_SPAN_M = (50.0, 8000.0)
+STEP_OZONE_PPB, STEP_LOG_VISIBILITY = 1.0, 0.01  # the linearization's finite differences
+STEP_LOG_XY = 1e-4  # central differences in ln T and ln v
+SEED_MASS = 1e-3  # a preset atmosphere with less posterior mass seeds no fit
+SEEDS = 2  # at most this many presets seed fits (4 gave the same coverage on X1, 1.5x slower)
+FLOOR_MARGIN = 10.0  # nats: a fit near its peak is dropped this far below the best peak minus MASS_CUT
+OUTER_STEPS, INNER_STEPS, HALVINGS = 10, 25, 8
+#: Linearization point within this many sds of the peak: SEARCH for every seed, OUTER for the
+#: peaks with mass (at 0.1 sd a noiseless bright window kept a 0.4 sd bias; at 0.02 none).
+SEARCH_TOLERANCE_SD, OUTER_TOLERANCE_SD, INNER_TOLERANCE_SD = 0.1, 0.02, 0.01
+#: Largest inner step per coordinate (ln J, ln T, ln v, ppb, ln V): keeps the linearization honest.
+MAX_STEP = np.array([1.0, 0.15, 0.3, 15.0, 0.3])
+GRID_POINTS = 4001  # ln T grid of the mixture's marginal (14 sds: 0.0035 sd a step)
+PRESET_RESOLVED_SD = 0.15
+SQRT_2PI = math.sqrt(2 * math.pi)
+#: Prior mass on the 27 preset atmospheres (the rest: uniform over the continuous box, 4 arenas).
+PRESET_PRIOR_MASS = 0.5
+_PRIOR_GRADIENT = np.array([0.0, 1.0, 2.0, 0.0, 0.0])  # density T v^2 in (ln T, ln v)
+
+
+@dataclass(frozen=True)
+class Peak:
+    """One arena's Laplace component: parameters (ln J, ln T, ln v, o ppb, ln V), covariance,
+    log evidence, log posterior and deviance at the peak."""
+
+    arena: str
+    params: np.ndarray
+    cov: np.ndarray
+    log_evidence: float
+    log_post: float
+    deviance: float
+
+
+class ContinuousModel:
+    """The physics of one AOA for any (ozone, visibility, arena), and the preset model that seeds it."""
+
+    def __init__(self, azimuth_deg: float = 0.0, elevation_deg: float = 0.0, n_pixels: int = 128):
+        from .imager import Imager
+        from .signal_model import SignalModel
+
+        self.presets: JointModel = default_model(azimuth_deg, elevation_deg)
+        self.base = SignalModel(preset(5), math.radians(azimuth_deg), math.radians(elevation_deg),
+                                ring_radii_deg=ANNULUS_RADII_DEG, imager=Imager(n_pixels=n_pixels, frame_period_s=0.01),
+                                n_pixels=n_pixels)
+        self.log_vis_box = (math.log(VISIBILITY_PRIOR_KM[0]), math.log(VISIBILITY_PRIOR_KM[1]))
+        self.tables_built = 0  # annulus tables built so far (the cost: about 5 ms each)
+        #: ln of the continuous prior's volume: ozone span x ln-visibility span x arenas
+        self.log_atmosphere_volume = math.log((OZONE_PRIOR_PPB[1] - OZONE_PRIOR_PPB[0])
+                                              * (self.log_vis_box[1] - self.log_vis_box[0]) * len(ARENAS))
+
+    def linearization(self, ozone_ppb: float, log_vis: float, arena: str) -> tuple[JointModel, tuple[float, float]]:
+        """A JointModel of three atmospheres (o, s), (o + do, s), (o, s + ds), and (do, ds) (inward)."""
+        do = STEP_OZONE_PPB if ozone_ppb + STEP_OZONE_PPB <= OZONE_PRIOR_PPB[1] else -STEP_OZONE_PPB
+        ds = STEP_LOG_VISIBILITY if log_vis + STEP_LOG_VISIBILITY <= self.log_vis_box[1] else -STEP_LOG_VISIBILITY
+        self.tables_built += 3
+        models = [self.base.with_atmosphere(Atmosphere(o, math.exp(s), arena))
+                  for o, s in ((ozone_ppb, log_vis), (ozone_ppb + do, log_vis), (ozone_ppb, log_vis + ds))]
+        tables = AnnulusTables(lambda k, r: models[k].ring_rates(r), (0, 1, 2), range_span_m=TABLE_SPAN_M)
+        joint = JointModel(tables, self.presets.n_bins, self.presets.bin_s, self.presets.range_bounds_m,
+                           self.presets.velocity_bounds_mps)
+        return joint, (do, ds)
+
+
+@lru_cache(maxsize=8)
+def continuous_model(azimuth_deg: float = 0.0, elevation_deg: float = 0.0) -> ContinuousModel:
+    """The ContinuousModel of one AOA (deg), built once (its preset model: a few seconds)."""
+    return ContinuousModel(float(azimuth_deg), float(elevation_deg))
+
+
+def _clip(model: ContinuousModel, phi: np.ndarray) -> np.ndarray:
+    """phi moved into the prior box (range and velocity, ozone, ln visibility)."""
+    out = phi.copy()
+    out[3] = np.clip(out[3], *OZONE_PRIOR_PPB)
+    out[4] = np.clip(out[4], *model.log_vis_box)
+    x, y = model.presets.clip_to_box(np.array([out[1]]), np.array([out[2]]))
+    out[1], out[2] = x[0], y[0]
+    return out
+
+
+def _evaluate(lin: tuple[JointModel, tuple[float, float]], mode: str, counts, phi,
+              centre) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """(log posterior, gradient, Fisher information, means) of the linearized model at phi."""
+    log_j, x, y, o, s = phi
+    e = STEP_LOG_XY
+    xs = np.array([x, x + e, x - e, x, x])
+    ys = np.array([y, y, y, y + e, y - e])
+    joint, (do, ds) = lin
+    h = joint.templates(mode, np.repeat(np.arange(3), 5), np.tile(xs, 3), np.tile(ys, 3)).reshape(3, 5, -1)
+    log_h = np.log(np.maximum(h, 1e-300))
+    slope_o, slope_s = (log_h[1] - log_h[0]) / do, (log_h[2] - log_h[0]) / ds
+    log_mu = log_j + log_h[0] + (o - centre[0]) * slope_o + (s - centre[1]) * slope_s  # (5 points, cells)
+    mu = np.exp(log_mu)
+    jac = np.stack([mu[0], (mu[1] - mu[2]) / (2 * e), (mu[3] - mu[4]) / (2 * e), mu[0] * slope_o[0],
+                    mu[0] * slope_s[0]], axis=1)
+    m = np.maximum(mu[0], 1e-300)
+    log_post = float(counts @ np.log(m) - mu[0].sum()) + x + 2.0 * y
+    gradient = jac.T @ (counts / m - 1.0) + _PRIOR_GRADIENT
+    information = jac.T @ (jac / m[:, None])
+    return log_post, gradient, information, mu[0]
+
+
+def _fit(model: ContinuousModel, mode: str, counts: np.ndarray, arena: str, phi: np.ndarray, tolerance_sd: float,
+         floor: float | None = None, others: tuple = ()) -> Peak | None:
+    """One arena's peak from phi, the linearization point within tolerance_sd sds of it (module
+    docstring), or None: the information is singular, or near its peak the fit is below floor
+    (another peak's log posterior minus MASS_CUT + FLOOR_MARGIN) or within an sd of one of others."""
+    for _ in range(OUTER_STEPS):
+        centre = (float(phi[3]), float(phi[4]))
+        lin = model.linearization(*centre, arena)
+        f, grad, info, _ = _evaluate(lin, mode, counts, phi, centre)
+        for _ in range(INNER_STEPS):
+            try:
+                cov = np.linalg.inv(info)
+            except np.linalg.LinAlgError:
+                return None
+            step = cov @ grad
+            sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+            if np.all(np.abs(step) < INNER_TOLERANCE_SD * sd):
+                break
+            step *= min(1.0, float(np.min(MAX_STEP / np.maximum(np.abs(step), 1e-300))))
+            for _ in range(HALVINGS):
+                trial = _clip(model, phi + step)
+                g = _evaluate(lin, mode, counts, trial, centre)
+                if g[0] >= f:
+                    phi, (f, grad, info, _) = trial, g
+                    break
+                step /= 2
+            else:
+                break
+        cov = np.linalg.inv(info)
+        sd = np.sqrt(np.diag(cov))
+        if abs(phi[3] - centre[0]) < tolerance_sd * sd[3] and abs(phi[4] - centre[1]) < tolerance_sd * sd[4]:
+            break  # the linearization point is the peak's: its information stands
+        if abs(phi[3] - centre[0]) < sd[3] and abs(phi[4] - centre[1]) < sd[4]:  # near its peak
+            if floor is not None and f < floor:
+                return None  # far below another peak: carries no mass
+            if any(q.arena == arena and np.all(np.abs(phi - q.params)[[1, 3, 4]] < sd[[1, 3, 4]]) for q in others):
+                return None  # another seed's peak
+    else:  # not converged in OUTER_STEPS: the information of a linearization at the last point
+        centre = (float(phi[3]), float(phi[4]))
+        lin = model.linearization(*centre, arena)
+    f, _, info, mu = _evaluate(lin, mode, counts, phi, centre)
+    cov = np.linalg.inv(info)
+    sign, log_det = np.linalg.slogdet(2 * np.pi * cov)
+    if sign <= 0:
+        return None
+    deviance = 2.0 * float(np.sum(counts * np.log(np.maximum(counts, 1e-300) / np.maximum(mu, 1e-300)) - counts + mu))
+    log_evidence = f + 0.5 * log_det  # the constant -sum ln n! is left out, as in preset_marginal
+    return Peak(arena, phi, cov, log_evidence, f, deviance)
+
+
+def _same(a: Peak, b: Peak) -> bool:
+    """Whether two fits reached one peak: same arena, within half an sd in ln T, ozone and ln V."""
+    sd = np.sqrt(np.diag(a.cov))
+    return a.arena == b.arena and bool(np.all(np.abs(a.params[1:] - b.params[1:])[[0, 2, 3]] < 0.5 * sd[[1, 3, 4]]))
+
+
+def _seeds(model: ContinuousModel, mode: str, counts: np.ndarray):
+    """(arena, phi) starts from joint/poisson's posterior, and its cells."""
+    cells, _, _ = posterior_cells(model.presets, mode, counts)
+    labels = model.presets.tables.labels[cells.atm]
+    seeds = []
+
+    def start(i: int, arena: str, ozone: float, visibility: float):
+        h = model.presets.templates(mode, cells.atm[[i]], cells.x[[i]], cells.y[[i]])[0]
+        return arena, np.array([math.log(counts.sum() / h.sum()), cells.x[i], cells.y[i], ozone, math.log(visibility)])
+
+    top = int(np.argmax(cells.log_post))
+    atm_mass = np.bincount(cells.atm, weights=cells.weights, minlength=model.presets.tables.n_atmospheres)
+    for k in np.argsort(-atm_mass)[:SEEDS]:  # the most probable atmospheres first
+        if atm_mass[k] < SEED_MASS:
+            break
+        mine = np.flatnonzero(cells.atm == k)
+        i = int(mine[np.argmax(cells.log_post[mine])])
+        p = preset(int(labels[i]))
+        seeds.append(start(i, PRESET_ARENAS[(int(labels[i]) - 1) // 9], p.ozone_ppb, p.visibility_km))
+    best = preset(int(labels[top]))
+    for arena in ARENAS:  # every arena is fitted: modes a few nats apart sit in different arenas
+        if all(a != arena for a, _ in seeds):
+            seeds.append(start(top, arena, best.ozone_ppb, best.visibility_km))
+    return seeds, cells
+
+
+def continuous_marginal(box: JointModel, peaks: list[Peak]) -> tuple[np.ndarray, np.ndarray, float]:
+    """(ln T grid, CDF on it, log evidence) of the mixture of the peaks' Gaussians in (ln T, ln v),
+    each cut to the prior box.
+
+    On the grid a peak's density is its ln T marginal times the conditional probability that ln v
+    lies in the box at that ln T (ln R and ln v bounds); the cut mass counts in the evidence.
+    """
+    mx = np.array([p.params[1] for p in peaks])
+    sx = np.sqrt([p.cov[1, 1] for p in peaks])
+    grid = np.linspace(float(np.min(mx - 7 * sx)), float(np.max(mx + 7 * sx)), GRID_POINTS)
+    (r0, r1), (v0, v1) = box.log_range_bounds, box.log_velocity_bounds
+    low, high = np.maximum(v0, r0 - grid), np.minimum(v1, r1 - grid)  # ln v allowed at each ln T
+    density = np.zeros_like(grid)
+    top = max(p.log_evidence for p in peaks)
+    for p, m, s in zip(peaks, mx, sx):
+        slope = p.cov[1, 2] / p.cov[1, 1]
+        sd_y = math.sqrt(max(p.cov[2, 2] - p.cov[1, 2] * slope, 1e-300))
+        centre_y = p.params[2] + slope * (grid - m)
+        inside = np.clip(ndtr((high - centre_y) / sd_y) - ndtr((low - centre_y) / sd_y), 0.0, 1.0)
+        density += math.exp(p.log_evidence - top) * np.exp(-0.5 * ((grid - m) / s) ** 2) / (s * SQRT_2PI) * inside
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(grid))])
+    mass = float(cdf[-1])
+    if mass <= 0:  # every peak outside the box: keep the best one's shape, with no evidence
+        return grid, ndtr((grid - mx[0]) / sx[0]), -math.inf
+    return grid, cdf / mass, top + math.log(mass)
+
+
+def preset_marginal(cells: Cells, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(ln T knots, CDF, log evidence) of joint/poisson's posterior, the evidence on the scale of
+    Peak.log_evidence: the multinomial likelihood times Gamma(N) is the Poisson likelihood
+    integrated over ln J; the 27 presets share the prior mass equally."""
+    knots, cdf = marginal_cdf(cells.weights, cells.x, cells.hx)
+    log_volume = cells.log_post + np.log(cells.hx * cells.hy)
+    top = float(log_volume.max())
+    log_evidence = top + math.log(float(np.exp(log_volume - top).sum())) + float(gammaln(counts.sum()))
+    return knots, cdf, log_evidence - math.log(N_PRESETS)
+
+
+def summary_of(grid: np.ndarray, cdf: np.ndarray) -> tuple[float, float, float, float, float]:
+    """(mean, sd, interval lower, upper, P(|T - mean| <= CONFIDENCE_FRACTION mean)) of T when ln T
+    has the CDF (piecewise linear between the grid points)."""
+    mass = np.diff(cdf)
+    mid = 0.5 * (grid[1:] + grid[:-1])
+    half = 0.5 * np.diff(grid)
+
+    def sinhc(a):  # sinh(a) / a, 1 at 0: the mean of e^u over a piece uniform in ln T, per e^mid
+        return np.where(a > 0, np.sinh(a) / np.where(a > 0, a, 1.0), 1.0)
+
+    mean = float(mass @ (np.exp(mid) * sinhc(half)))
+    second = float(mass @ (np.exp(2 * mid) * sinhc(2 * half)))
+    tail = (1 - INTERVAL_LEVEL) / 2
+    lower, upper = np.exp(np.interp([tail, 1 - tail], cdf, grid))
+    inside = np.interp(np.log([(1 - CONFIDENCE_FRACTION) * mean, (1 + CONFIDENCE_FRACTION) * mean]), grid, cdf)
+    return mean, math.sqrt(max(second - mean**2, 0.0)), float(lower), float(upper), float(inside[1] - inside[0])
+
+
+def estimate_joint_continuous(rings, window, model: ContinuousModel | None = None) -> TtiEstimate:
+    """TTI (s from the window's end) from the ring sums (n_bins, 3) and the window frames
+    (n_bins * 10,), either may be None: as joint.estimate_joint (same statuses and faults), with the
+    atmosphere continuous (module docstring). The message names the fitted atmosphere, or why
+    joint/poisson's value is given."""
+    start = time.perf_counter()
+    model = model or continuous_model()
+    mode, counts, fault = stream_cells(rings, window, model.presets.n_bins)
+    if not mode:
+        return invalid(METHOD, Status.BAD_INPUT, fault)
+    if counts.sum() <= 0:
+        return invalid(METHOD, Status.NO_SIGNAL, "no counts in the usable streams: nothing to estimate"
+                       + (f" ({fault})" if fault else ""))
+    before = model.tables_built
+    seeds, cells = _seeds(model, mode, counts)
+    peaks: list[Peak] = []
+    for arena, phi in seeds:  # the most probable arena first: its peak sets the floor of the others
+        floor = max((p.log_post for p in peaks), default=None)
+        peak = _fit(model, mode, counts, arena, phi, SEARCH_TOLERANCE_SD,
+                    None if floor is None else floor - MASS_CUT - FLOOR_MARGIN, tuple(peaks))
+        if peak is not None and not any(_same(peak, q) for q in peaks):
+            peaks.append(peak)
+    if peaks:  # the peaks with mass, to the final tolerance
+        top = max(p.log_evidence for p in peaks)
+        polished = [_fit(model, mode, counts, p.arena, p.params, OUTER_TOLERANCE_SD) if p.log_evidence >= top - MASS_CUT
+                    else p for p in peaks]
+        peaks = [q if q is not None else p for p, q in zip(peaks, polished)]
+    estimate = _combine(model, mode, counts, cells, peaks, model.tables_built - before)
+    if fault:
+        estimate = replace(estimate, status=Status.STREAM_FAULT, message=f"{fault}; {estimate.message}")
+    return estimate.with_compute_time(time.perf_counter() - start)
+
+
+def _combine(model: ContinuousModel, mode: str, counts, cells: Cells, peaks: list[Peak], tables: int) -> TtiEstimate:
+    """The posterior under the two-part prior (module docstring), or the preset part alone where the
+    Laplace step does not apply (no peak, or a broad posterior)."""
+    presets = replace(summarize(model.presets, mode, counts, cells, cells.atm.size), method=METHOD, iterations=tables)
+    if not peaks:
+        return replace(presets, message="no continuous peak (singular information): the preset part alone")
+    best = max(peaks, key=lambda p: p.log_evidence)
+    if math.sqrt(best.cov[1, 1]) > PRESET_RESOLVED_SD:
+        return replace(presets, message="broad posterior: the preset part alone"
+                       + (f" ({presets.message})" if presets.message else ""))
+    kept = [p for p in peaks if p.log_evidence >= best.log_evidence - MASS_CUT]
+    grid_c, cdf_c, log_c = continuous_marginal(model.presets, kept)
+    knots_d, cdf_d, log_d = preset_marginal(cells, counts)
+    log_c += math.log(1 - PRESET_PRIOR_MASS) - model.log_atmosphere_volume
+    log_d += math.log(PRESET_PRIOR_MASS)
+    top = max(log_c, log_d)
+    w_d = math.exp(log_d - top) / (math.exp(log_d - top) + math.exp(log_c - top))
+    grid = np.union1d(grid_c, knots_d)
+    cdf = w_d * np.interp(grid, knots_d, cdf_d, left=0.0, right=1.0) + (1 - w_d) * np.interp(grid, grid_c, cdf_c,
+                                                                                            left=0.0, right=1.0)
+    mean, sd, lower, upper, confidence = summary_of(grid, cdf)
+    x, y, o, s = best.params[1:]
+    where = (f"P(a preset atmosphere) {w_d:.3g}; continuous fit O3 {o:.1f} ppb, V {math.exp(s):.1f} km, "
+             f"{best.arena} ({len(kept)} arena peaks)")
+    if w_d >= 0.5:
+        return replace(presets, tti_s=mean, standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper,
+                       confidence=confidence, message=where + (f"; {presets.message}" if presets.message else ""))
+    return TtiEstimate(
+        method=METHOD, status=Status.OK, message=where,
+        tti_s=mean, range_m=math.exp(x + y), velocity_mps=math.exp(y), intensity_mw_sr=math.exp(best.params[0]),
+        atmosphere_index=presets.atmosphere_index, iterations=tables, standard_error_s=sd,
+        interval_lower_s=lower, interval_upper_s=upper, interval_level=INTERVAL_LEVEL, confidence=confidence,
+        confidence_kind=ConfidenceKind.POSTERIOR_20PCT, fit_cost=best.deviance)

@@ -1,0 +1,85 @@
+"""joint/continuous: the atmosphere as continuous parameters, beside joint/poisson's 27 presets."""
+import numpy as np
+import pytest
+
+from tti_core.atmosphere import Atmosphere, preset
+from tti_core.estimate import ConfidenceKind, Status
+from tti_core.evaluation.sampling import draw_fast
+from tti_core.evaluation.signals import signal_model, stream_means
+from tti_core.joint import estimate_joint
+from tti_core.joint_continuous import METHOD, continuous_model, estimate_joint_continuous
+from tti_core.joint_model import ANNULUS_RADII_DEG
+from tti_core.signal_model import SignalModel
+
+#: X1 of the off-grid set: between the presets' ozone and visibility levels.
+BETWEEN = Atmosphere(20.0, 12.0, "rural")
+
+
+@pytest.fixture(scope="module")
+def model():
+    return continuous_model()
+
+
+def draws(atmosphere, v, r, j, reps, seed):
+    return draw_fast(stream_means(signal_model(atmosphere), j, v, r), reps, seed)
+
+
+def test_with_atmosphere_gives_the_rates_of_a_new_model():
+    base = SignalModel(preset(5), ring_radii_deg=ANNULUS_RADII_DEG)
+    ranges = np.geomspace(60.0, 7000.0, 50)
+    other = base.with_atmosphere(BETWEEN)
+    fresh = SignalModel(BETWEEN, ring_radii_deg=ANNULUS_RADII_DEG)
+    np.testing.assert_allclose(other.ring_rates(ranges), fresh.ring_rates(ranges), rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(base.ring_rates(ranges), SignalModel(preset(5), ring_radii_deg=ANNULUS_RADII_DEG)
+                                  .ring_rates(ranges))  # the base is untouched
+
+
+def test_off_the_presets_bright_windows_are_calibrated_where_the_preset_mixture_is_not(model):
+    """Two bright X1 cells, 20 seeded windows each: joint/poisson sits on a preset's TTI (coverage
+    0/40 measured); joint/continuous covers 33/40 (measured). Asserted: at least 28 (at the issue's
+    lower bound p = 0.85, fewer than 28 of 40 has probability 0.4 %)."""
+    covered, errors_c, errors_p = 0, [], []
+    for v, r, j, seed in ((910.0, 537.0, 150.0, 11), (615.0, 1262.0, 50.0, 12)):
+        d = draws(BETWEEN, v, r, j, 20, seed)
+        for k in range(20):
+            e = estimate_joint_continuous(d.rings[k], d.window[k], model)
+            p = estimate_joint(d.rings[k], d.window[k], model.presets)
+            assert e.method == METHOD and e.status is Status.OK, e.message
+            assert e.confidence_kind is ConfidenceKind.POSTERIOR_20PCT
+            covered += e.interval_lower_s <= r / v <= e.interval_upper_s
+            errors_c.append(e.tti_s - r / v)
+            errors_p.append(p.tti_s - r / v)
+    assert covered >= 28
+    assert np.sqrt(np.mean(np.square(errors_c))) < 0.5 * np.sqrt(np.mean(np.square(errors_p)))
+
+
+def test_on_a_preset_the_continuous_fit_finds_it(model):
+    d = draws(preset(5), 500.0, 1000.0, 150.0, 10, 21)
+    estimates = [estimate_joint_continuous(d.rings[k], d.window[k], model) for k in range(10)]
+    z = [(e.tti_s - 2.0) / e.standard_error_s for e in estimates]
+    assert np.mean(np.square(z)) < 3.0
+    assert sum(e.interval_lower_s <= 2.0 <= e.interval_upper_s for e in estimates) >= 7
+    assert all("rural" in e.message or "desert" in e.message or "maritime" in e.message or "urban" in e.message
+               for e in estimates)
+
+
+def test_a_broad_posterior_gives_the_preset_mixtures_value(model):
+    d = draws(BETWEEN, 330.0, 4180.0, 15.0, 1, 31)
+    e = estimate_joint_continuous(d.rings[0], d.window[0], model)
+    p = estimate_joint(d.rings[0], d.window[0], model.presets)
+    assert e.method == METHOD and "broad posterior" in e.message
+    assert e.tti_s == p.tti_s and e.interval_upper_s == p.interval_upper_s
+
+
+def test_bad_input_uses_the_other_stream_or_says_why(model):
+    d = draws(preset(5), 500.0, 1000.0, 50.0, 1, 41)
+    rings_only = estimate_joint_continuous(d.rings[0], None, model)
+    assert rings_only.status is Status.STREAM_FAULT and "window stream unusable (missing)" in rings_only.message
+    assert abs(rings_only.tti_s - 2.0) < 0.5
+    window_nan = d.window[0].astype(float)
+    window_nan[3] = np.nan
+    assert estimate_joint_continuous(d.rings[0], window_nan, model).status is Status.STREAM_FAULT
+    neither = estimate_joint_continuous(None, None, model)
+    assert neither.status is Status.BAD_INPUT and "ring stream: missing" in neither.message
+    zeros = estimate_joint_continuous(np.zeros((20, 3)), np.zeros(200), model)
+    assert zeros.status is Status.NO_SIGNAL
