@@ -38,10 +38,10 @@ linearization that is refreshed:
 
 The TTI posterior is the mixture of the two parts' ln T marginals (mean, sd, 90 % equal-tailed
 interval, P(|TTI - tti| <= 0.2 tti)); the message gives P(a preset atmosphere) and the fitted
-atmosphere. Where the Laplace step does not apply (no peak, or a ln T sd above
-PRESET_RESOLVED_SD: dim windows, whose broad posteriors the presets resolve and a Gaussian does
-not describe) the preset part is used alone, as the message says. Not modelled: the ozone and
-visibility box's truncation of a Laplace peak. Cost: 10 to 120 table builds, 0.1 to 0.7 s a
+atmosphere. Where no continuous peak is found (singular information) the preset part is used
+alone, as the message says. Not modelled: the ozone and visibility box's truncation of a Laplace
+peak; on dim windows with long TTIs the posterior is a long curved ridge, which the Laplace
+peaks describe too narrowly (measured: a fallback to the preset part there covered less). Cost: 10 to 120 table builds, 0.1 to 0.7 s a
 window (bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
 """
 from __future__ import annotations
@@ -84,7 +84,6 @@ SEARCH_TOLERANCE_SD, OUTER_TOLERANCE_SD, INNER_TOLERANCE_SD = 0.1, 0.02, 0.01
 #: Largest inner step per coordinate (ln J, ln T, ln v, ppb, ln V): keeps the linearization honest.
 MAX_STEP = np.array([1.0, 0.15, 0.3, 15.0, 0.3])
 GRID_POINTS = 4001  # ln T grid of the mixture's marginal (14 sds: 0.0035 sd a step)
-PRESET_RESOLVED_SD = 0.15
 SQRT_2PI = math.sqrt(2 * math.pi)
 #: Prior mass on the 27 preset atmospheres (the rest: uniform over the continuous box, 4 arenas).
 PRESET_PRIOR_MASS = 0.5
@@ -344,15 +343,12 @@ def estimate_joint_continuous(rings, window, model: ContinuousModel | None = Non
 
 
 def _combine(model: ContinuousModel, mode: str, counts, cells: Cells, peaks: list[Peak], tables: int) -> TtiEstimate:
-    """The posterior under the two-part prior (module docstring), or the preset part alone where the
-    Laplace step does not apply (no peak, or a broad posterior)."""
+    """The posterior under the two-part prior (module docstring), or the preset part alone where no
+    continuous peak was found."""
     presets = replace(summarize(model.presets, mode, counts, cells, cells.atm.size), method=METHOD, iterations=tables)
     if not peaks:
         return replace(presets, message="no continuous peak (singular information): the preset part alone")
     best = max(peaks, key=lambda p: p.log_evidence)
-    if math.sqrt(best.cov[1, 1]) > PRESET_RESOLVED_SD:
-        return replace(presets, message="broad posterior: the preset part alone"
-                       + (f" ({presets.message})" if presets.message else ""))
     kept = [p for p in peaks if p.log_evidence >= best.log_evidence - MASS_CUT]
     grid_c, cdf_c, log_c = continuous_marginal(model.presets, kept)
     knots_d, cdf_d, log_d = preset_marginal(cells, counts)

@@ -1,10 +1,10 @@
 """Campaign hooks of the joint estimator and the tracker (issue 9 item 4).
 
+- `estimate_joint_draws(draws, n)`: the evaluation registry's adapter for "joint" (stream "both"),
+  with the model of the case's AOA (Draws.azimuth_deg, elevation_deg), as a node builds the
+  model of its own AOA (the parameter matcher's canonical set is the boresight one).
 - `estimate_joint_continuous_draws(draws, n)`: the same for "joint-cont" (joint_continuous.py), on
-  JOINT_CONTINUOUS_REPS repetitions a case (it costs 30 to 100 times joint's time).
-- `estimate_joint_draws(draws, n)`: the evaluation registry's adapter for "joint" (stream "both"):
-  like the parameter matcher's canonical set, the model is the boresight one (the campaign's
-  Draws carry no AOA); a node builds the model of its own AOA.
+  JOINT_CONTINUOUS_REPS repetitions a case (it costs about 100 times joint's time).
 - Engagement-level runs for the tracker: one simulated engagement's streams, drawn once (the
   frames of successive windows are shared, as in flight), cut into sliding windows at the ring
   rate, estimated window by window and fed to a TtiTracker. `Engagement` allows a velocity
@@ -29,8 +29,8 @@ BIN_S = FRAME_PERIOD_S * FRAMES_PER_BIN
 
 
 def estimate_joint_draws(draws: Draws, n: int) -> list[TtiEstimate]:
-    """The joint estimate of each of the first n repetitions of a case's draws."""
-    model = default_model()
+    """The joint estimate of each of the first n repetitions of a case's draws (the model of their AOA)."""
+    model = default_model(draws.azimuth_deg, draws.elevation_deg)
     return [estimate_joint(draws.rings[k], draws.window[k], model) for k in range(n)]
 
 
@@ -39,8 +39,8 @@ JOINT_CONTINUOUS_REPS = 10
 
 
 def estimate_joint_continuous_draws(draws: Draws, n: int) -> list[TtiEstimate]:
-    """The joint/continuous estimate of each of the first n repetitions (boresight model, as joint)."""
-    model = continuous_model()
+    """The joint/continuous estimate of each of the first n repetitions (the model of the draws' AOA)."""
+    model = continuous_model(draws.azimuth_deg, draws.elevation_deg)
     return [estimate_joint_continuous(draws.rings[k], draws.window[k], model) for k in range(n)]
 
 

@@ -63,12 +63,20 @@ def test_on_a_preset_the_continuous_fit_finds_it(model):
                for e in estimates)
 
 
-def test_a_broad_posterior_gives_the_preset_mixtures_value(model):
+def test_a_dim_far_window_mixes_both_prior_parts_and_a_preset_one_keeps_the_preset_precision(model):
+    """Dim and far off the presets: neither part of the prior wins outright. Bright on a preset: the
+    preset part does, and the estimate is joint/poisson's to within its own sd."""
+    import re
+
     d = draws(BETWEEN, 330.0, 4180.0, 15.0, 1, 31)
     e = estimate_joint_continuous(d.rings[0], d.window[0], model)
+    share = float(re.search(r"P\(a preset atmosphere\) ([0-9.e+-]+)", e.message).group(1))
+    assert 0.01 < share < 0.99 and e.interval_lower_s < e.tti_s < e.interval_upper_s
+    d = draws(preset(5), 500.0, 1000.0, 150.0, 1, 32)
+    e = estimate_joint_continuous(d.rings[0], d.window[0], model)
     p = estimate_joint(d.rings[0], d.window[0], model.presets)
-    assert e.method == METHOD and "broad posterior" in e.message
-    assert e.tti_s == p.tti_s and e.interval_upper_s == p.interval_upper_s
+    share = float(re.search(r"P\(a preset atmosphere\) ([0-9.e+-]+)", e.message).group(1))
+    assert share > 0.5 and abs(e.tti_s - p.tti_s) < 0.5 * p.standard_error_s
 
 
 def test_bad_input_uses_the_other_stream_or_says_why(model):

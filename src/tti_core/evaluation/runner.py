@@ -24,7 +24,7 @@ import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -77,7 +77,8 @@ def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str
     for k, (index, case) in enumerate(chunk):
         reps = max(e.reps(case.reps_rings, case.reps_window) for e in chosen)
         if path == "fast":
-            draws = draw_fast(StreamMeans(rings=means.rings[k], window=means.window[k]), reps, case.seed)
+            draws = replace(draw_fast(StreamMeans(rings=means.rings[k], window=means.window[k]), reps, case.seed),
+                            azimuth_deg=case.azimuth_deg, elevation_deg=case.elevation_deg)
         else:
             draws = draw_full(case, reps)
         case_fields = {"index": index, **asdict(case), "tti_s": case.tti_s}

@@ -52,7 +52,8 @@ class Draws:
     """Repetitions of both streams: rings (reps, n_bins, 3) and window (reps, n_frames) counts,
     the window's frame end stamps t_s (last = 0), and per repetition (full path only) whether any
     counted pixel saturated, whether the source was lost in some frame, and the largest AOA error
-    of its frames (rad; NaN on the fast path)."""
+    of its frames (rad; NaN on the fast path); and the case's AOA (deg), for estimators whose model
+    depends on it (the joint ones build the model of that AOA, as a node does)."""
 
     rings: np.ndarray
     window: np.ndarray
@@ -60,6 +61,8 @@ class Draws:
     saturated: np.ndarray
     lost: np.ndarray
     aoa_error_rad: np.ndarray
+    azimuth_deg: float = 0.0
+    elevation_deg: float = 0.0
 
     @property
     def reps(self) -> int:
@@ -130,4 +133,5 @@ def draw_full(case: Case, reps: int, n_frames: int = N_FRAMES, frames_per_bin: i
             if unit is not None:
                 aoa_error[rep] = max(aoa_error[rep], math.acos(min(1.0, float(unit @ model.aoa_unit))))
     binned = rings.reshape(reps, n_frames // frames_per_bin, frames_per_bin, model.n_rings).sum(axis=2)
-    return Draws(rings=binned, window=window, t_s=ends[warm:], saturated=saturated, lost=lost, aoa_error_rad=aoa_error)
+    return Draws(rings=binned, window=window, t_s=ends[warm:], saturated=saturated, lost=lost, aoa_error_rad=aoa_error,
+                 azimuth_deg=case.azimuth_deg, elevation_deg=case.elevation_deg)
