@@ -199,26 +199,33 @@ def coverage(rows, estimators: dict[str, str], level: float, title: str, path: P
     return save(fig, path)
 
 
-def offgrid(rows, estimators: dict[str, str], settings: list[str], title: str, path: Path) -> Path:
-    """Off-grid cases: median rms / CRLB and pooled availability per atmosphere/AOA setting, per estimator."""
-    fig, axes = _grid(1, 2, title)
+def offgrid(rows, estimators: dict[str, str], settings: list[str], title: str, path: Path,
+            level: float = 0.9) -> Path:
+    """Off-grid cases per atmosphere/AOA setting and estimator: median rms / CRLB, pooled coverage
+    of the intervals (with the nominal level) and pooled availability."""
+    fig, axes = _grid(1, 3, title)
     width = 0.8 / max(len(estimators), 1)
     positions = np.arange(len(settings))
     for k, (key, label) in enumerate(estimators.items()):
-        ratio, valid = [], []
+        ratio, covered, valid = [], [], []
         for setting in settings:
             members = [r for r in rows if r["estimator"] == key and r["case"].startswith(setting + "-")]
+            pooled = pool(members) if members else {"valid_fraction": np.nan, "coverage": np.nan}
             ratio.append(finite_median([r["rms_over_crlb"] for r in members]))
-            valid.append(pool(members)["valid_fraction"] if members else np.nan)
-        axes[0, 0].bar(positions + k * width, ratio, width, label=label)
-        axes[0, 1].bar(positions + k * width, valid, width, label=label)
-    for ax, name in zip(axes[0], ("median rms / CRLB", "fraction with an estimate")):
+            covered.append(pooled["coverage"])
+            valid.append(pooled["valid_fraction"])
+        for ax, values in zip(axes[0], (ratio, covered, valid)):
+            ax.bar(positions + k * width, values, width, label=label)
+    for ax, name in zip(axes[0], ("median rms / CRLB", f"coverage of the {level:.0%} intervals",
+                                  "fraction with an estimate")):
         ax.set_xticks(positions + 0.4 - width / 2, settings, fontsize=7)
         ax.set_ylabel(name, fontsize=7)
         ax.grid(alpha=0.3, axis="y")
         ax.tick_params(labelsize=7)
     axes[0, 0].set_yscale("log")
     axes[0, 0].axhline(1.0, color="0.3", ls=":", lw=1)
+    axes[0, 1].axhline(level, color="0.3", ls=":", lw=1)
     axes[0, 1].set_ylim(0, 1.02)
+    axes[0, 2].set_ylim(0, 1.02)
     axes[0, 0].legend(fontsize=6)
     return save(fig, path)

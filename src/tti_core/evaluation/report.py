@@ -412,8 +412,8 @@ def build_report(thesis_dir, offgrid_dir=None, out_dir="docs/results", full_dir=
     if offgrid_rows:
         settings = sorted({r["case"].split("-")[0] for r in offgrid_rows})
         paths.append(figures.offgrid(offgrid_rows, _labels(offgrid_rows), settings,
-                                     "Off the canonical grid: rms over CRLB and availability per setting",
-                                     out / "offgrid.png"))
+                                     "Off the canonical grid: rms over CRLB, coverage and availability per setting",
+                                     out / "offgrid.png", INTERVAL_LEVEL))
     full_rows = read_rows(full_dir) if full_dir else []
     agreement = fast_vs_full(rows, full_rows) if full_rows else []
     bench = json.loads(Path(bench_path).read_text()) if bench_path else None
