@@ -58,8 +58,8 @@ from . import constants as c
 from .atmosphere import N_PRESETS, Atmosphere, preset
 from .estimate import ConfidenceKind, Status, TtiEstimate, invalid
 from .joint import CONFIDENCE_FRACTION, INTERVAL_LEVEL, stream_cells, summarize
-from .joint_model import ANNULUS_RADII_DEG, AnnulusTables, JointModel, default_model
-from .joint_posterior import MASS_CUT, Cells, marginal_cdf, posterior_cells
+from .joint_model import ANNULUS_RADII_DEG, JointModel, default_model, tables_from_models
+from .joint_posterior import MASS_CUT, Cells, interval_and_band, marginal_cdf, posterior_cells
 
 METHOD = "joint/continuous"
 #: Ozone prior [ppb]: the published boundary-layer range 5-150 ppb (physics-notes 1.2: smog
@@ -103,6 +103,15 @@ class Peak:
     deviance: float
 
 
+@dataclass(frozen=True)
+class Linearization:
+    """Three atmospheres' tables about centre (ozone ppb, ln V), steps (do, ds) to the other two."""
+
+    joint: JointModel
+    centre: tuple[float, float]
+    steps: tuple[float, float]
+
+
 class ContinuousModel:
     """The physics of one AOA for any (ozone, visibility, arena), and the preset model that seeds it."""
 
@@ -120,17 +129,17 @@ class ContinuousModel:
         self.log_atmosphere_volume = math.log((OZONE_PRIOR_PPB[1] - OZONE_PRIOR_PPB[0])
                                               * (self.log_vis_box[1] - self.log_vis_box[0]) * len(ARENAS))
 
-    def linearization(self, ozone_ppb: float, log_vis: float, arena: str) -> tuple[JointModel, tuple[float, float]]:
-        """A JointModel of three atmospheres (o, s), (o + do, s), (o, s + ds), and (do, ds) (inward)."""
+    def linearization(self, phi: np.ndarray, arena: str) -> Linearization:
+        """The tables of (o, s), (o + do, s) and (o, s + ds) at phi's atmosphere, steps inward."""
+        ozone_ppb, log_vis = float(phi[3]), float(phi[4])
         do = STEP_OZONE_PPB if ozone_ppb + STEP_OZONE_PPB <= OZONE_PRIOR_PPB[1] else -STEP_OZONE_PPB
         ds = STEP_LOG_VISIBILITY if log_vis + STEP_LOG_VISIBILITY <= self.log_vis_box[1] else -STEP_LOG_VISIBILITY
         self.tables_built += 3
         models = [self.base.with_atmosphere(Atmosphere(o, math.exp(s), arena))
                   for o, s in ((ozone_ppb, log_vis), (ozone_ppb + do, log_vis), (ozone_ppb, log_vis + ds))]
-        tables = AnnulusTables(lambda k, r: models[k].ring_rates(r), (0, 1, 2), range_span_m=TABLE_SPAN_M)
-        joint = JointModel(tables, self.presets.n_bins, self.presets.bin_s, self.presets.range_bounds_m,
-                           self.presets.velocity_bounds_mps)
-        return joint, (do, ds)
+        joint = JointModel(tables_from_models(models, (0, 1, 2), TABLE_SPAN_M), self.presets.n_bins,
+                           self.presets.bin_s, self.presets.range_bounds_m, self.presets.velocity_bounds_mps)
+        return Linearization(joint, (ozone_ppb, log_vis), (do, ds))
 
 
 @lru_cache(maxsize=8)
@@ -149,18 +158,17 @@ def _clip(model: ContinuousModel, phi: np.ndarray) -> np.ndarray:
     return out
 
 
-def _evaluate(lin: tuple[JointModel, tuple[float, float]], mode: str, counts, phi,
-              centre) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+def _evaluate(lin: Linearization, mode: str, counts, phi) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
     """(log posterior, gradient, Fisher information, means) of the linearized model at phi."""
     log_j, x, y, o, s = phi
     e = STEP_LOG_XY
     xs = np.array([x, x + e, x - e, x, x])
     ys = np.array([y, y, y, y + e, y - e])
-    joint, (do, ds) = lin
-    h = joint.templates(mode, np.repeat(np.arange(3), 5), np.tile(xs, 3), np.tile(ys, 3)).reshape(3, 5, -1)
+    (do, ds), (o0, s0) = lin.steps, lin.centre
+    h = lin.joint.templates(mode, np.repeat(np.arange(3), 5), np.tile(xs, 3), np.tile(ys, 3)).reshape(3, 5, -1)
     log_h = np.log(np.maximum(h, 1e-300))
     slope_o, slope_s = (log_h[1] - log_h[0]) / do, (log_h[2] - log_h[0]) / ds
-    log_mu = log_j + log_h[0] + (o - centre[0]) * slope_o + (s - centre[1]) * slope_s  # (5 points, cells)
+    log_mu = log_j + log_h[0] + (o - o0) * slope_o + (s - s0) * slope_s  # (5 points, cells)
     mu = np.exp(log_mu)
     jac = np.stack([mu[0], (mu[1] - mu[2]) / (2 * e), (mu[3] - mu[4]) / (2 * e), mu[0] * slope_o[0],
                     mu[0] * slope_s[0]], axis=1)
@@ -177,10 +185,10 @@ def _fit(model: ContinuousModel, mode: str, counts: np.ndarray, arena: str, phi:
     docstring), or None: the information is singular, or near its peak the fit is below floor
     (another peak's log posterior minus MASS_CUT + FLOOR_MARGIN) or within an sd of one of others."""
     for _ in range(OUTER_STEPS):
-        centre = (float(phi[3]), float(phi[4]))
-        lin = model.linearization(*centre, arena)
-        f, grad, info, _ = _evaluate(lin, mode, counts, phi, centre)
+        lin = model.linearization(phi, arena)
+        evaluation = _evaluate(lin, mode, counts, phi)
         for _ in range(INNER_STEPS):
+            f, grad, info, _ = evaluation
             try:
                 cov = np.linalg.inv(info)
             except np.linalg.LinAlgError:
@@ -192,26 +200,26 @@ def _fit(model: ContinuousModel, mode: str, counts: np.ndarray, arena: str, phi:
             step *= min(1.0, float(np.min(MAX_STEP / np.maximum(np.abs(step), 1e-300))))
             for _ in range(HALVINGS):
                 trial = _clip(model, phi + step)
-                g = _evaluate(lin, mode, counts, trial, centre)
+                g = _evaluate(lin, mode, counts, trial)
                 if g[0] >= f:
-                    phi, (f, grad, info, _) = trial, g
+                    phi, evaluation = trial, g
                     break
                 step /= 2
             else:
                 break
-        cov = np.linalg.inv(info)
-        sd = np.sqrt(np.diag(cov))
-        if abs(phi[3] - centre[0]) < tolerance_sd * sd[3] and abs(phi[4] - centre[1]) < tolerance_sd * sd[4]:
+        f, _, info, _ = evaluation
+        sd = np.sqrt(np.diag(np.linalg.inv(info)))
+        moved = np.abs(phi[3:] - np.array(lin.centre))
+        if np.all(moved < tolerance_sd * sd[3:]):
             break  # the linearization point is the peak's: its information stands
-        if abs(phi[3] - centre[0]) < sd[3] and abs(phi[4] - centre[1]) < sd[4]:  # near its peak
+        if np.all(moved < sd[3:]):  # near its peak
             if floor is not None and f < floor:
                 return None  # far below another peak: carries no mass
-            if any(q.arena == arena and np.all(np.abs(phi - q.params)[[1, 3, 4]] < sd[[1, 3, 4]]) for q in others):
+            if any(q.arena == arena and _close(phi, q.params, sd, 1.0) for q in others):
                 return None  # another seed's peak
     else:  # not converged in OUTER_STEPS: the information of a linearization at the last point
-        centre = (float(phi[3]), float(phi[4]))
-        lin = model.linearization(*centre, arena)
-    f, _, info, mu = _evaluate(lin, mode, counts, phi, centre)
+        evaluation = _evaluate(model.linearization(phi, arena), mode, counts, phi)
+    f, _, info, mu = evaluation
     cov = np.linalg.inv(info)
     sign, log_det = np.linalg.slogdet(2 * np.pi * cov)
     if sign <= 0:
@@ -221,10 +229,14 @@ def _fit(model: ContinuousModel, mode: str, counts: np.ndarray, arena: str, phi:
     return Peak(arena, phi, cov, log_evidence, f, deviance)
 
 
+def _close(a: np.ndarray, b: np.ndarray, sd: np.ndarray, within: float) -> bool:
+    """Whether parameters a and b are within `within` sds apart in ln T, ozone and ln V."""
+    return bool(np.all(np.abs(a - b)[[1, 3, 4]] < within * sd[[1, 3, 4]]))
+
+
 def _same(a: Peak, b: Peak) -> bool:
     """Whether two fits reached one peak: same arena, within half an sd in ln T, ozone and ln V."""
-    sd = np.sqrt(np.diag(a.cov))
-    return a.arena == b.arena and bool(np.all(np.abs(a.params[1:] - b.params[1:])[[0, 2, 3]] < 0.5 * sd[[1, 3, 4]]))
+    return a.arena == b.arena and _close(a.params, b.params, np.sqrt(np.diag(a.cov)), 0.5)
 
 
 def _seeds(model: ContinuousModel, mode: str, counts: np.ndarray):
@@ -303,10 +315,8 @@ def summary_of(grid: np.ndarray, cdf: np.ndarray) -> tuple[float, float, float, 
 
     mean = float(mass @ (np.exp(mid) * sinhc(half)))
     second = float(mass @ (np.exp(2 * mid) * sinhc(2 * half)))
-    tail = (1 - INTERVAL_LEVEL) / 2
-    lower, upper = np.exp(np.interp([tail, 1 - tail], cdf, grid))
-    inside = np.interp(np.log([(1 - CONFIDENCE_FRACTION) * mean, (1 + CONFIDENCE_FRACTION) * mean]), grid, cdf)
-    return mean, math.sqrt(max(second - mean**2, 0.0)), float(lower), float(upper), float(inside[1] - inside[0])
+    return (mean, math.sqrt(max(second - mean**2, 0.0))) + interval_and_band(grid, cdf, mean, INTERVAL_LEVEL,
+                                                                            CONFIDENCE_FRACTION)
 
 
 def estimate_joint_continuous(rings, window, model: ContinuousModel | None = None) -> TtiEstimate:

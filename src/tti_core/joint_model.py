@@ -103,14 +103,14 @@ def check_no_background(models) -> None:
                              f"counts); got ring background rates {m.ring_background_rates} counts/s")
 
 
-def tables_from_models(models, labels: Sequence[int]) -> AnnulusTables:
+def tables_from_models(models, labels: Sequence[int], range_span_m=TABLE_RANGE_M) -> AnnulusTables:
     """AnnulusTables of SignalModels built with ring_radii_deg = ANNULUS_RADII_DEG."""
     for m in models:
         radii = tuple(float(r) for r in m.geometry.radii_deg)
         if radii != ANNULUS_RADII_DEG:
             raise ValueError(f"signal model ring radii {radii} must be the annuli {ANNULUS_RADII_DEG} deg")
     check_no_background(models)
-    return AnnulusTables(lambda k, r: models[k].ring_rates(r), labels)
+    return AnnulusTables(lambda k, r: models[k].ring_rates(r), labels, range_span_m)
 
 
 @lru_cache(maxsize=8)

@@ -298,7 +298,14 @@ def tti_summary(cells: Cells, interval_level: float, band: float) -> tuple[float
     mean = float(w @ (np.exp(x) * np.sinh(half) / half))
     second = float(w @ (np.exp(2 * x) * np.sinh(hx) / hx))
     knots, cdf = marginal_cdf(w, x, hx)
+    return (mean, math.sqrt(max(second - mean**2, 0.0))) + interval_and_band(knots, cdf, mean, interval_level, band)
+
+
+def interval_and_band(knots: np.ndarray, cdf: np.ndarray, mean: float, interval_level: float,
+                      band: float) -> tuple[float, float, float]:
+    """(lower, upper) TTI of the equal-tailed interval and P(|TTI - mean| <= band mean), from the
+    CDF of ln T, linear between the knots."""
     tail = (1 - interval_level) / 2
     lower, upper = np.exp(np.interp([tail, 1 - tail], cdf, knots))
     inside = np.interp(np.log([(1 - band) * mean, (1 + band) * mean]), knots, cdf)
-    return mean, math.sqrt(max(second - mean**2, 0.0)), float(lower), float(upper), float(np.clip(inside[1] - inside[0], 0, 1))
+    return float(lower), float(upper), float(np.clip(inside[1] - inside[0], 0, 1))
