@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_results import machine, write  # noqa: E402
 from tti_core.bagio import bag_topics  # noqa: E402
 from tti_msgs.msg import RingSums  # noqa: E402
+from tti_ros import qos  # noqa: E402
 from tti_ros.conversions import stamp_to_ns  # noqa: E402
 
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
@@ -93,7 +94,8 @@ def main() -> int:
         "latency_ms_median": float(np.median(lat)), "latency_ms_p99": float(np.percentile(lat, 99)),
         "cpu_fraction_of_one_core": {name: c / wall for name, c in cpu.items()},
         "bag_mb_per_s": size / 1e6 / opts.seconds,
-        "qos": "reliable, keep_last 100 (frames), 200 (sums); Fast DDS defaults (shared memory on one host)",
+        "qos": f"reliable, keep_last {qos.DEPTH['frames']} (frames), {qos.DEPTH['sums']} (sums); Fast DDS defaults "
+               "(shared memory on one host)",
         "machine": machine(),
     }
     node.destroy_node()

@@ -2,7 +2,9 @@
 
 Frames, sums and estimates are RELIABLE by default: a lost frame or bin breaks an
 estimator's window (it resets), so on one host, where Fast DDS uses shared memory and keeps
-up with 100 Hz frames, reliability costs nothing. Depths give about a second of slack.
+up with 100 Hz frames, reliability costs nothing. Depths give a second or more of slack; frames
+get three seconds, because a consumer stalled for over a second by a loaded machine lost a burst
+of frames at one second (the 20 s soak, 30 to 51 of 2000 frames, twice).
 `best_effort` is offered for frames on links where timeliness matters more than
 completeness (sensor-data QoS).
 """
@@ -10,8 +12,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
 
-#: Default history depth per topic family: about one second of messages.
-DEPTH = {"frames": 100, "sums": 200, "estimates": 50, "truth": 100}
+#: Default history depth per topic family: frames 3 s at 100 Hz, the others a second or more.
+DEPTH = {"frames": 300, "sums": 200, "estimates": 50, "truth": 100}
 
 
 def profile(family: str, reliability: str = "reliable", depth: int | None = None) -> QoSProfile:

@@ -32,7 +32,7 @@ from tti_ros.parameters import Param, ParameterError, declare_parameters
 
 #: Real time: at most this many overdue frames published in one timer tick. A lag is made up
 #: 2 frames a tick, so a stall (an estimator building its tables in the same executor) is never
-#: followed by a burst that overflows the subscribers' queues (keep_last 100).
+#: followed by a burst that overflows the subscribers' queues (tti_ros.qos.DEPTH).
 MAX_CATCH_UP_FRAMES = 3
 SCENARIO_PARAMS = [Param(f.name, getattr(Scenario(), f.name), DESCRIPTIONS[f.name]) for f in fields(Scenario)]
 RUN_PARAMS = [
