@@ -60,6 +60,7 @@ from .estimate import ConfidenceKind, Status, TtiEstimate, invalid
 from .joint import CONFIDENCE_FRACTION, INTERVAL_LEVEL, stream_cells, summarize
 from .joint_model import ANNULUS_RADII_DEG, JointModel, default_model, tables_from_models
 from .joint_posterior import MASS_CUT, Cells, interval_and_band, marginal_cdf, posterior_cells
+from .validation import check_range
 
 METHOD = "joint/continuous"
 #: Ozone prior [ppb]: the published boundary-layer range 5-150 ppb (physics-notes 1.2: smog
@@ -319,12 +320,21 @@ def summary_of(grid: np.ndarray, cdf: np.ndarray) -> tuple[float, float, float, 
                                                                             CONFIDENCE_FRACTION)
 
 
-def estimate_joint_continuous(rings, window, model: ContinuousModel | None = None) -> TtiEstimate:
+def estimate_joint_continuous(rings, window, model: ContinuousModel | None = None,
+                              preset_prior_mass: float = PRESET_PRIOR_MASS) -> TtiEstimate:
     """TTI (s from the window's end) from the ring sums (n_bins, 3) and the window frames
     (n_bins * 10,), either may be None: as joint.estimate_joint (same statuses and faults), with the
     atmosphere continuous (module docstring). The message names the fitted atmosphere, or why
     joint/poisson's value is given."""
     start = time.perf_counter()
+    parts = posterior_parts(rings, window, model)
+    estimate = parts if isinstance(parts, TtiEstimate) else parts.estimate(preset_prior_mass)
+    return estimate.with_compute_time(time.perf_counter() - start)
+
+
+def posterior_parts(rings, window, model: ContinuousModel | None = None) -> TwoParts | TtiEstimate:
+    """The window's posterior under each part of the prior (TwoParts: mixing them for any preset
+    prior mass is cheap), or the invalid estimate where there is nothing to fit."""
     model = model or continuous_model()
     mode, counts, fault = stream_cells(rings, window, model.presets.n_bins)
     if not mode:
@@ -346,39 +356,64 @@ def estimate_joint_continuous(rings, window, model: ContinuousModel | None = Non
         polished = [_fit(model, mode, counts, p.arena, p.params, OUTER_TOLERANCE_SD) if p.log_evidence >= top - MASS_CUT
                     else p for p in peaks]
         peaks = [q if q is not None else p for p, q in zip(peaks, polished)]
-    estimate = _combine(model, mode, counts, cells, peaks, model.tables_built - before)
-    if fault:
-        estimate = replace(estimate, status=Status.STREAM_FAULT, message=f"{fault}; {estimate.message}")
-    return estimate.with_compute_time(time.perf_counter() - start)
-
-
-def _combine(model: ContinuousModel, mode: str, counts, cells: Cells, peaks: list[Peak], tables: int) -> TtiEstimate:
-    """The posterior under the two-part prior (module docstring), or the preset part alone where no
-    continuous peak was found."""
-    presets = replace(summarize(model.presets, mode, counts, cells, cells.atm.size), method=METHOD, iterations=tables)
+    presets = replace(summarize(model.presets, mode, counts, cells, cells.atm.size), method=METHOD,
+                      iterations=model.tables_built - before)
+    knots_d, cdf_d, log_d = preset_marginal(cells, counts)
     if not peaks:
-        return replace(presets, message="no continuous peak (singular information): the preset part alone")
+        return TwoParts(presets, (knots_d, cdf_d), log_d, fault)
     best = max(peaks, key=lambda p: p.log_evidence)
     kept = [p for p in peaks if p.log_evidence >= best.log_evidence - MASS_CUT]
     grid_c, cdf_c, log_c = continuous_marginal(model.presets, kept)
-    knots_d, cdf_d, log_d = preset_marginal(cells, counts)
-    log_c += math.log(1 - PRESET_PRIOR_MASS) - model.log_atmosphere_volume
-    log_d += math.log(PRESET_PRIOR_MASS)
-    top = max(log_c, log_d)
-    w_d = math.exp(log_d - top) / (math.exp(log_d - top) + math.exp(log_c - top))
-    grid = np.union1d(grid_c, knots_d)
-    cdf = w_d * np.interp(grid, knots_d, cdf_d, left=0.0, right=1.0) + (1 - w_d) * np.interp(grid, grid_c, cdf_c,
-                                                                                            left=0.0, right=1.0)
-    mean, sd, lower, upper, confidence = summary_of(grid, cdf)
-    x, y, o, s = best.params[1:]
-    where = (f"P(a preset atmosphere) {w_d:.3g}; continuous fit O3 {o:.1f} ppb, V {math.exp(s):.1f} km, "
-             f"{best.arena} ({len(kept)} arena peaks)")
-    if w_d >= 0.5:
-        return replace(presets, tti_s=mean, standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper,
-                       confidence=confidence, message=where + (f"; {presets.message}" if presets.message else ""))
-    return TtiEstimate(
-        method=METHOD, status=Status.OK, message=where,
-        tti_s=mean, range_m=math.exp(x + y), velocity_mps=math.exp(y), intensity_mw_sr=math.exp(best.params[0]),
-        atmosphere_index=presets.atmosphere_index, iterations=tables, standard_error_s=sd,
-        interval_lower_s=lower, interval_upper_s=upper, interval_level=INTERVAL_LEVEL, confidence=confidence,
-        confidence_kind=ConfidenceKind.POSTERIOR_20PCT, fit_cost=best.deviance)
+    return TwoParts(presets, (knots_d, cdf_d), log_d, fault, (grid_c, cdf_c), log_c - model.log_atmosphere_volume,
+                    best, len(kept))
+
+
+@dataclass(frozen=True)
+class TwoParts:
+    """A window's posterior under each part of the prior: joint/poisson's summary, and each part's
+    (ln T knots, CDF) and log evidence per unit of its prior mass (continuous: None where no
+    peak was found); the stream fault, if any."""
+
+    presets: TtiEstimate
+    preset_cdf: tuple[np.ndarray, np.ndarray]
+    preset_log_evidence: float
+    fault: str
+    continuous_cdf: tuple[np.ndarray, np.ndarray] | None = None
+    continuous_log_evidence: float = -math.inf
+    best: Peak | None = None
+    kept: int = 0
+
+    def estimate(self, preset_prior_mass: float = PRESET_PRIOR_MASS) -> TtiEstimate:
+        """The estimate under the two-part prior with that mass on the presets (module docstring), or
+        the preset part alone where no continuous peak was found."""
+        estimate = self._mixed(check_range("preset_prior_mass", preset_prior_mass, 0.0, 1.0,
+                                           low_inclusive=False, high_inclusive=False))
+        if self.fault:
+            estimate = replace(estimate, status=Status.STREAM_FAULT, message=f"{self.fault}; {estimate.message}")
+        return estimate
+
+    def _mixed(self, mass: float) -> TtiEstimate:
+        presets, best = self.presets, self.best
+        if best is None:
+            return replace(presets, message="no continuous peak (singular information): the preset part alone")
+        log_c = math.log(1 - mass) + self.continuous_log_evidence
+        log_d = math.log(mass) + self.preset_log_evidence
+        top = max(log_c, log_d)
+        w_d = math.exp(log_d - top) / (math.exp(log_d - top) + math.exp(log_c - top))
+        (knots_d, cdf_d), (grid_c, cdf_c) = self.preset_cdf, self.continuous_cdf
+        grid = np.union1d(grid_c, knots_d)
+        cdf = w_d * np.interp(grid, knots_d, cdf_d, left=0.0, right=1.0) + (1 - w_d) * np.interp(grid, grid_c, cdf_c,
+                                                                                                left=0.0, right=1.0)
+        mean, sd, lower, upper, confidence = summary_of(grid, cdf)
+        x, y, o, s = best.params[1:]
+        where = (f"P(a preset atmosphere) {w_d:.3g}; continuous fit O3 {o:.1f} ppb, V {math.exp(s):.1f} km, "
+                 f"{best.arena} ({self.kept} arena peaks)")
+        if w_d >= 0.5:
+            return replace(presets, tti_s=mean, standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper,
+                           confidence=confidence, message=where + (f"; {presets.message}" if presets.message else ""))
+        return TtiEstimate(
+            method=METHOD, status=Status.OK, message=where,
+            tti_s=mean, range_m=math.exp(x + y), velocity_mps=math.exp(y), intensity_mw_sr=math.exp(best.params[0]),
+            atmosphere_index=presets.atmosphere_index, iterations=presets.iterations, standard_error_s=sd,
+            interval_lower_s=lower, interval_upper_s=upper, interval_level=INTERVAL_LEVEL, confidence=confidence,
+            confidence_kind=ConfidenceKind.POSTERIOR_20PCT, fit_cost=best.deviance)

@@ -7,7 +7,8 @@ from tti_core.estimate import ConfidenceKind, Status
 from tti_core.evaluation.sampling import draw_fast
 from tti_core.evaluation.signals import signal_model, stream_means
 from tti_core.joint import estimate_joint
-from tti_core.joint_continuous import METHOD, continuous_model, estimate_joint_continuous
+from tti_core.joint_continuous import (METHOD, PRESET_PRIOR_MASS, continuous_model, estimate_joint_continuous,
+                                       posterior_parts)
 from tti_core.joint_model import ANNULUS_RADII_DEG
 from tti_core.signal_model import SignalModel
 
@@ -91,3 +92,22 @@ def test_bad_input_uses_the_other_stream_or_says_why(model):
     assert neither.status is Status.BAD_INPUT and "ring stream: missing" in neither.message
     zeros = estimate_joint_continuous(np.zeros((20, 3)), np.zeros(200), model)
     assert zeros.status is Status.NO_SIGNAL
+
+
+def test_the_preset_prior_mass_moves_the_posterior_between_the_parts(model):
+    """One fit, mixed at several masses: P(a preset atmosphere) rises with the mass; near mass 1 the
+    estimate is joint/poisson's; at the mass in use it is estimate_joint_continuous's; a mass
+    outside (0, 1) is refused."""
+    import re
+
+    d = draws(BETWEEN, 330.0, 4180.0, 15.0, 1, 31)
+    parts = posterior_parts(d.rings[0], d.window[0], model)
+    shares = [float(re.search(r"P\(a preset atmosphere\) ([0-9.e+-]+)", parts.estimate(m).message).group(1))
+              for m in (0.1, 0.5, 0.9, 0.999)]
+    assert shares == sorted(shares) and shares[0] < shares[-1]
+    p = estimate_joint(d.rings[0], d.window[0], model.presets)
+    assert abs(parts.estimate(1 - 1e-9).tti_s - p.tti_s) < 1e-3 * p.standard_error_s
+    assert parts.estimate(PRESET_PRIOR_MASS).tti_s == estimate_joint_continuous(d.rings[0], d.window[0], model).tti_s
+    for bad in (0.0, 1.0, float("nan")):
+        with pytest.raises(ValueError, match="preset_prior_mass"):
+            parts.estimate(bad)
