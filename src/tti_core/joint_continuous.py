@@ -33,16 +33,21 @@ linearization that is refreshed:
    (ln J, ln T, ln v, o, s) of that model; the tables are rebuilt at the new (o, s) until the
    linearization point moves by less than SEARCH_TOLERANCE_SD posterior sds; the peaks with mass
    go on to OUTER_TOLERANCE_SD.
-4. Laplace: each peak is a Gaussian in those coordinates (covariance: the inverse Fisher
-   information), weighted by its Laplace evidence and cut to the range-velocity box.
+4. Ridge: each peak with mass is followed along ln T (steps of RIDGE_STEP_SD of its Laplace
+   sd) until its density is RIDGE_DROP nats down or the box ends; at each point the log posterior
+   is maximized over (ln J, ln v, o, s) and given its Laplace term in them and the box's cut in
+   ln v. The ln T density is interpolated between the points (PCHIP in log density) and
+   integrated for the evidence. Against one Gaussian per peak (measured on every third case of
+   thesis-small and offgrid, bench/preset_prior_sweep.py): pooled rms 1.14 -> 0.96 s and
+   1.22 -> 1.09 s, ZMS 0.77 -> 0.95 and 1.37 -> 1.28, coverage 92.7 -> 90.2 % and 88.0 -> 87.8 %,
+   at about 2.2 times the table builds.
 
 The TTI posterior is the mixture of the two parts' ln T marginals (mean, sd, 90 % equal-tailed
 interval, P(|TTI - tti| <= 0.2 tti)); the message gives P(a preset atmosphere) and the fitted
 atmosphere. Where no continuous peak is found (singular information) the preset part is used
-alone, as the message says. Not modelled: the ozone and visibility box's truncation of a Laplace
-peak; on dim windows with long TTIs the posterior is a long curved ridge, which the Laplace
-peaks describe too narrowly (measured: a fallback to the preset part there covered less). Cost: 10 to 120 table builds, 0.1 to 0.7 s a
-window (bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
+alone, as the message says. Not modelled: the ozone and visibility box's truncation of a ridge
+point's Laplace term. Cost: 25 to 250 table builds, 0.2 to 2 s a window
+(bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
 """
 from __future__ import annotations
 
@@ -52,6 +57,7 @@ from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
+from scipy.interpolate import PchipInterpolator
 from scipy.special import gammaln, ndtr
 
 from . import constants as c
@@ -85,16 +91,20 @@ SEARCH_TOLERANCE_SD, OUTER_TOLERANCE_SD, INNER_TOLERANCE_SD = 0.1, 0.02, 0.01
 #: Largest inner step per coordinate (ln J, ln T, ln v, ppb, ln V): keeps the linearization honest.
 MAX_STEP = np.array([1.0, 0.15, 0.3, 15.0, 0.3])
 GRID_POINTS = 4001  # ln T grid of the mixture's marginal (14 sds: 0.0035 sd a step)
-SQRT_2PI = math.sqrt(2 * math.pi)
 #: Prior mass on the 27 preset atmospheres (the rest: uniform over the continuous box, 4 arenas).
 PRESET_PRIOR_MASS = 0.5
-_PRIOR_GRADIENT = np.array([0.0, 1.0, 2.0, 0.0, 0.0])  # density T v^2 in (ln T, ln v)
+_PRIOR_GRADIENT = np.array([0.0, 1.0, 2.0, 0.0, 0.0])
+ALL = np.arange(5)
+AT_TTI = np.array([0, 2, 3, 4])  # the parameters a ridge point maximizes over at its ln T
+#: Ridge points (ridge_marginal): ln T steps in Laplace sds, the drop in nats that ends the ridge,
+#: points a side at most, and the (o, s) move in sds that rebuilds the linearization.
+RIDGE_STEP_SD, RIDGE_DROP, RIDGE_POINTS, RIDGE_TOLERANCE_SD = 0.75, 9.0, 12, 0.5  # density T v^2 in (ln T, ln v)
 
 
 @dataclass(frozen=True)
 class Peak:
     """One arena's Laplace component: parameters (ln J, ln T, ln v, o ppb, ln V), covariance,
-    log evidence, log posterior and deviance at the peak."""
+    log evidence, log posterior and deviance at the peak, and the linearization it was found on."""
 
     arena: str
     params: np.ndarray
@@ -102,6 +112,7 @@ class Peak:
     log_evidence: float
     log_post: float
     deviance: float
+    linearization: Linearization
 
 
 @dataclass(frozen=True)
@@ -149,14 +160,24 @@ def continuous_model(azimuth_deg: float = 0.0, elevation_deg: float = 0.0) -> Co
     return ContinuousModel(float(azimuth_deg), float(elevation_deg))
 
 
-def _clip(model: ContinuousModel, phi: np.ndarray) -> np.ndarray:
-    """phi moved into the prior box (range and velocity, ozone, ln visibility)."""
+def _clip(model: ContinuousModel, phi: np.ndarray, hold_tti: bool = False) -> np.ndarray:
+    """phi moved into the prior box (range and velocity, ozone, ln visibility); with hold_tti, ln v
+    alone moves (into the velocities the box allows at phi's ln T)."""
     out = phi.copy()
     out[3] = np.clip(out[3], *OZONE_PRIOR_PPB)
     out[4] = np.clip(out[4], *model.log_vis_box)
-    x, y = model.presets.clip_to_box(np.array([out[1]]), np.array([out[2]]))
-    out[1], out[2] = x[0], y[0]
+    if hold_tti:
+        out[2] = np.clip(out[2], *_velocity_bounds(model.presets, out[1]))
+    else:
+        x, y = model.presets.clip_to_box(np.array([out[1]]), np.array([out[2]]))
+        out[1], out[2] = x[0], y[0]
     return out
+
+
+def _velocity_bounds(box: JointModel, log_tti):
+    """(low, high) ln v inside the range-velocity box at ln T (empty where low > high)."""
+    (r0, r1), (v0, v1) = box.log_range_bounds, box.log_velocity_bounds
+    return np.maximum(v0, r0 - log_tti), np.minimum(v1, r1 - log_tti)
 
 
 def _evaluate(lin: Linearization, mode: str, counts, phi) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
@@ -187,27 +208,10 @@ def _fit(model: ContinuousModel, mode: str, counts: np.ndarray, arena: str, phi:
     (another peak's log posterior minus MASS_CUT + FLOOR_MARGIN) or within an sd of one of others."""
     for _ in range(OUTER_STEPS):
         lin = model.linearization(phi, arena)
-        evaluation = _evaluate(lin, mode, counts, phi)
-        for _ in range(INNER_STEPS):
-            f, grad, info, _ = evaluation
-            try:
-                cov = np.linalg.inv(info)
-            except np.linalg.LinAlgError:
-                return None
-            step = cov @ grad
-            sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
-            if np.all(np.abs(step) < INNER_TOLERANCE_SD * sd):
-                break
-            step *= min(1.0, float(np.min(MAX_STEP / np.maximum(np.abs(step), 1e-300))))
-            for _ in range(HALVINGS):
-                trial = _clip(model, phi + step)
-                g = _evaluate(lin, mode, counts, trial)
-                if g[0] >= f:
-                    phi, evaluation = trial, g
-                    break
-                step /= 2
-            else:
-                break
+        ascent = _ascend(model, lin, mode, counts, phi, ALL)
+        if ascent is None:
+            return None
+        phi, evaluation = ascent
         f, _, info, _ = evaluation
         sd = np.sqrt(np.diag(np.linalg.inv(info)))
         moved = np.abs(phi[3:] - np.array(lin.centre))
@@ -219,7 +223,8 @@ def _fit(model: ContinuousModel, mode: str, counts: np.ndarray, arena: str, phi:
             if any(q.arena == arena and _close(phi, q.params, sd, 1.0) for q in others):
                 return None  # another seed's peak
     else:  # not converged in OUTER_STEPS: the information of a linearization at the last point
-        evaluation = _evaluate(model.linearization(phi, arena), mode, counts, phi)
+        lin = model.linearization(phi, arena)
+        evaluation = _evaluate(lin, mode, counts, phi)
     f, _, info, mu = evaluation
     cov = np.linalg.inv(info)
     sign, log_det = np.linalg.slogdet(2 * np.pi * cov)
@@ -227,7 +232,38 @@ def _fit(model: ContinuousModel, mode: str, counts: np.ndarray, arena: str, phi:
         return None
     deviance = 2.0 * float(np.sum(counts * np.log(np.maximum(counts, 1e-300) / np.maximum(mu, 1e-300)) - counts + mu))
     log_evidence = f + 0.5 * log_det  # the constant -sum ln n! is left out, as in preset_marginal
-    return Peak(arena, phi, cov, log_evidence, f, deviance)
+    return Peak(arena, phi, cov, log_evidence, f, deviance, lin)
+
+
+def _ascend(model: ContinuousModel, lin: Linearization, mode: str, counts, phi: np.ndarray,
+            free: np.ndarray) -> tuple[np.ndarray, tuple] | None:
+    """Fisher scoring with backtracking on the linearized log posterior over the parameters free
+    (the others held; ln T held: ln v kept in the box at that ln T): (phi, its evaluation), or
+    None where the information is singular."""
+    evaluation = _evaluate(lin, mode, counts, phi)
+    hold_tti = 1 not in free
+    for _ in range(INNER_STEPS):
+        f, grad, info, _ = evaluation
+        try:
+            cov = np.linalg.inv(info[np.ix_(free, free)])
+        except np.linalg.LinAlgError:
+            return None
+        step = np.zeros_like(phi)
+        step[free] = cov @ grad[free]
+        sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+        if np.all(np.abs(step[free]) < INNER_TOLERANCE_SD * sd):
+            break
+        step *= min(1.0, float(np.min(MAX_STEP / np.maximum(np.abs(step), 1e-300))))
+        for _ in range(HALVINGS):
+            trial = _clip(model, phi + step, hold_tti)
+            g = _evaluate(lin, mode, counts, trial)
+            if g[0] >= f:
+                phi, evaluation = trial, g
+                break
+            step /= 2
+        else:
+            break
+    return phi, evaluation
 
 
 def _close(a: np.ndarray, b: np.ndarray, sd: np.ndarray, within: float) -> bool:
@@ -266,30 +302,70 @@ def _seeds(model: ContinuousModel, mode: str, counts: np.ndarray):
     return seeds, cells
 
 
-def continuous_marginal(box: JointModel, peaks: list[Peak]) -> tuple[np.ndarray, np.ndarray, float]:
-    """(ln T grid, CDF on it, log evidence) of the mixture of the peaks' Gaussians in (ln T, ln v),
-    each cut to the prior box.
+def _ridge(model: ContinuousModel, mode: str, counts, peak: Peak) -> tuple[np.ndarray, np.ndarray]:
+    """(ln T points, log density) of a peak's ln T marginal along its ridge: at each ln T the log
+    posterior maximized over (ln J, ln v, o, s), plus its Laplace term in them and the log of the
+    Gaussian mass in ln v inside the box there. From the peak outward in steps of RIDGE_STEP_SD of
+    its Laplace sd, until RIDGE_DROP nats below the peak or the box's edge; the linearization is
+    rebuilt where (o, s) move more than RIDGE_TOLERANCE_SD sds from its centre."""
+    def log_density(phi, evaluation):
+        info = evaluation[2][np.ix_(AT_TTI, AT_TTI)]
+        cov = np.linalg.inv(info)
+        sign, log_det = np.linalg.slogdet(2 * np.pi * cov)
+        low, high = _velocity_bounds(model.presets, phi[1])
+        sd_y = math.sqrt(cov[1, 1])
+        inside = float(ndtr((high - phi[2]) / sd_y) - ndtr((low - phi[2]) / sd_y))
+        return evaluation[0] + 0.5 * log_det + math.log(max(inside, 1e-300)), np.sqrt(np.diag(cov))
 
-    On the grid a peak's density is its ln T marginal times the conditional probability that ln v
-    lies in the box at that ln T (ln R and ln v bounds); the cut mass counts in the evidence.
-    """
-    mx = np.array([p.params[1] for p in peaks])
-    sx = np.sqrt([p.cov[1, 1] for p in peaks])
-    grid = np.linspace(float(np.min(mx - 7 * sx)), float(np.max(mx + 7 * sx)), GRID_POINTS)
-    (r0, r1), (v0, v1) = box.log_range_bounds, box.log_velocity_bounds
-    low, high = np.maximum(v0, r0 - grid), np.minimum(v1, r1 - grid)  # ln v allowed at each ln T
+    x0 = float(peak.params[1])
+    step = RIDGE_STEP_SD * math.sqrt(peak.cov[1, 1])
+    top, _ = log_density(peak.params, _evaluate(peak.linearization, mode, counts, peak.params))
+    xs, logs = [x0], [top]
+    (r0, r1), (v0, v1) = model.presets.log_range_bounds, model.presets.log_velocity_bounds
+    for direction in (-1.0, 1.0):
+        phi, lin = peak.params, peak.linearization
+        for k in range(1, RIDGE_POINTS + 1):
+            x = x0 + direction * k * step
+            if not r0 - v1 < x < r1 - v0:
+                break
+            phi = phi.copy()
+            phi[1] = x
+            phi = _clip(model, phi, hold_tti=True)
+            for _ in range(OUTER_STEPS):
+                ascent = _ascend(model, lin, mode, counts, phi, AT_TTI)
+                if ascent is None:
+                    break
+                phi, evaluation = ascent
+                value, sd = log_density(phi, evaluation)
+                if np.all(np.abs(phi[3:] - np.array(lin.centre)) < RIDGE_TOLERANCE_SD * sd[2:]):
+                    break
+                lin = model.linearization(phi, peak.arena)
+            if ascent is None:
+                break
+            xs.append(x)
+            logs.append(value)
+            if value < top - RIDGE_DROP:
+                break
+    order = np.argsort(xs)
+    return np.asarray(xs)[order], np.asarray(logs)[order]
+
+
+def ridge_marginal(model: ContinuousModel, mode: str, counts, peaks: list[Peak]) -> tuple[np.ndarray, np.ndarray, float]:
+    """(ln T grid, CDF on it, log evidence) of the mixture of the peaks' ridge densities (_ridge),
+    each interpolated (PCHIP in log density) between its points and zero beyond them."""
+    ridges = [_ridge(model, mode, counts, p) for p in peaks]
+    grid = np.linspace(min(x[0] for x, _ in ridges), max(x[-1] for x, _ in ridges), GRID_POINTS)
+    top = max(float(np.max(v)) for _, v in ridges)
     density = np.zeros_like(grid)
-    top = max(p.log_evidence for p in peaks)
-    for p, m, s in zip(peaks, mx, sx):
-        slope = p.cov[1, 2] / p.cov[1, 1]
-        sd_y = math.sqrt(max(p.cov[2, 2] - p.cov[1, 2] * slope, 1e-300))
-        centre_y = p.params[2] + slope * (grid - m)
-        inside = np.clip(ndtr((high - centre_y) / sd_y) - ndtr((low - centre_y) / sd_y), 0.0, 1.0)
-        density += math.exp(p.log_evidence - top) * np.exp(-0.5 * ((grid - m) / s) ** 2) / (s * SQRT_2PI) * inside
+    for x, v in ridges:
+        if x.size < 2:
+            continue
+        inside = (grid >= x[0]) & (grid <= x[-1])
+        density[inside] += np.exp(PchipInterpolator(x, v - top)(grid[inside]))
     cdf = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(grid))])
     mass = float(cdf[-1])
-    if mass <= 0:  # every peak outside the box: keep the best one's shape, with no evidence
-        return grid, ndtr((grid - mx[0]) / sx[0]), -math.inf
+    if mass <= 0:
+        return grid, np.linspace(0.0, 1.0, grid.size), -math.inf
     return grid, cdf / mass, top + math.log(mass)
 
 
@@ -363,7 +439,7 @@ def posterior_parts(rings, window, model: ContinuousModel | None = None) -> TwoP
         return TwoParts(presets, (knots_d, cdf_d), log_d, fault)
     best = max(peaks, key=lambda p: p.log_evidence)
     kept = [p for p in peaks if p.log_evidence >= best.log_evidence - MASS_CUT]
-    grid_c, cdf_c, log_c = continuous_marginal(model.presets, kept)
+    grid_c, cdf_c, log_c = ridge_marginal(model, mode, counts, kept)
     return TwoParts(presets, (knots_d, cdf_d), log_d, fault, (grid_c, cdf_c), log_c - model.log_atmosphere_volume,
                     best, len(kept))
 

@@ -1,14 +1,17 @@
 """joint/continuous: the atmosphere as continuous parameters, beside joint/poisson's 27 presets."""
+import math
+
 import numpy as np
 import pytest
+from scipy.special import ndtr
 
 from tti_core.atmosphere import Atmosphere, preset
 from tti_core.estimate import ConfidenceKind, Status
 from tti_core.evaluation.sampling import draw_fast
 from tti_core.evaluation.signals import signal_model, stream_means
-from tti_core.joint import estimate_joint
+from tti_core.joint import estimate_joint, stream_cells
 from tti_core.joint_continuous import (METHOD, PRESET_PRIOR_MASS, continuous_model, estimate_joint_continuous,
-                                       posterior_parts)
+                                       posterior_parts, ridge_marginal)
 from tti_core.joint_model import ANNULUS_RADII_DEG
 from tti_core.signal_model import SignalModel
 
@@ -37,8 +40,9 @@ def test_with_atmosphere_gives_the_rates_of_a_new_model():
 
 def test_off_the_presets_bright_windows_are_calibrated_where_the_preset_mixture_is_not(model):
     """Two bright X1 cells, 20 seeded windows each: joint/poisson sits on a preset's TTI (coverage
-    0/40 measured); joint/continuous covers 33/40 (measured). Asserted: at least 28 (at the issue's
-    lower bound p = 0.85, fewer than 28 of 40 has probability 0.4 %)."""
+    0/40 measured); joint/continuous covers 36/40 (measured; 33 with one Gaussian a peak instead of
+    its ridge). Asserted: at least 28 (at the issue's lower bound p = 0.85, fewer than 28 of 40 has
+    probability 0.4 %)."""
     covered, errors_c, errors_p = 0, [], []
     for v, r, j, seed in ((910.0, 537.0, 150.0, 11), (615.0, 1262.0, 50.0, 12)):
         d = draws(BETWEEN, v, r, j, 20, seed)
@@ -111,3 +115,30 @@ def test_the_preset_prior_mass_moves_the_posterior_between_the_parts(model):
     for bad in (0.0, 1.0, float("nan")):
         with pytest.raises(ValueError, match="preset_prior_mass"):
             parts.estimate(bad)
+
+
+def test_the_ridge_quadrature_converges_and_is_near_laplace_on_a_bright_window(model, monkeypatch):
+    """A bright window (nearly Gaussian posterior): the ridge's ln T marginal at its own steps and at
+    a third of them agree (measured: 0.00002 nats, 0.003 sd in the median, 0.7 % in the sd), and both
+    are near the Laplace peak (measured: +0.053 nats, median 0.078 sd above the mode, sd 2.8 % wider:
+    the posterior's own skew). Asserted: 0.01 nats, 0.01 sd, 2 %; and 0.1 nats, 0.15 sd, 5 %."""
+    import tti_core.joint_continuous as jc
+
+    d = draws(preset(5), 500.0, 1000.0, 150.0, 1, 51)
+    mode, counts, _ = stream_cells(d.rings[0], d.window[0], model.presets.n_bins)
+    peak = posterior_parts(d.rings[0], d.window[0], model).best
+    laplace_sd = math.sqrt(peak.cov[1, 1])
+
+    def marginal():
+        grid, cdf, log_evidence = ridge_marginal(model, mode, counts, [peak])
+        sd = (np.interp(ndtr(1.0), cdf, grid) - np.interp(ndtr(-1.0), cdf, grid)) / 2
+        return log_evidence, np.interp(0.5, cdf, grid), sd
+
+    coarse = marginal()
+    monkeypatch.setattr(jc, "RIDGE_STEP_SD", jc.RIDGE_STEP_SD / 3)
+    monkeypatch.setattr(jc, "RIDGE_TOLERANCE_SD", jc.RIDGE_TOLERANCE_SD / 10)
+    fine = marginal()
+    assert abs(coarse[0] - fine[0]) < 0.01 and abs(coarse[1] - fine[1]) < 0.01 * laplace_sd
+    assert abs(coarse[2] / fine[2] - 1) < 0.02
+    assert abs(coarse[0] - peak.log_evidence) < 0.1 and abs(coarse[1] - peak.params[1]) < 0.15 * laplace_sd
+    assert abs(coarse[2] / laplace_sd - 1) < 0.05
