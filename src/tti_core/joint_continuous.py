@@ -46,7 +46,7 @@ The TTI posterior is the mixture of the two parts' ln T marginals (mean, sd, 90 
 interval, P(|TTI - tti| <= 0.2 tti)); the message gives P(a preset atmosphere) and the fitted
 atmosphere. Where no continuous peak is found (singular information) the preset part is used
 alone, as the message says. Not modelled: the ozone and visibility box's truncation of a ridge
-point's Laplace term. Cost: 25 to 250 table builds, 0.2 to 2 s a window
+point's Laplace term. Cost: about 200 table builds (at most about 530), 1.6 s a window at the median
 (bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
 """
 from __future__ import annotations
@@ -432,16 +432,16 @@ def posterior_parts(rings, window, model: ContinuousModel | None = None) -> TwoP
         polished = [_fit(model, mode, counts, p.arena, p.params, OUTER_TOLERANCE_SD) if p.log_evidence >= top - MASS_CUT
                     else p for p in peaks]
         peaks = [q if q is not None else p for p, q in zip(peaks, polished)]
+    continuous = ()
+    if peaks:
+        best = max(peaks, key=lambda p: p.log_evidence)
+        kept = [p for p in peaks if p.log_evidence >= best.log_evidence - MASS_CUT]
+        grid_c, cdf_c, log_c = ridge_marginal(model, mode, counts, kept)
+        continuous = ((grid_c, cdf_c), log_c - model.log_atmosphere_volume, best, len(kept))
     presets = replace(summarize(model.presets, mode, counts, cells, cells.atm.size), method=METHOD,
-                      iterations=model.tables_built - before)
+                      iterations=model.tables_built - before)  # every table built: fits and ridges
     knots_d, cdf_d, log_d = preset_marginal(cells, counts)
-    if not peaks:
-        return TwoParts(presets, (knots_d, cdf_d), log_d, fault)
-    best = max(peaks, key=lambda p: p.log_evidence)
-    kept = [p for p in peaks if p.log_evidence >= best.log_evidence - MASS_CUT]
-    grid_c, cdf_c, log_c = ridge_marginal(model, mode, counts, kept)
-    return TwoParts(presets, (knots_d, cdf_d), log_d, fault, (grid_c, cdf_c), log_c - model.log_atmosphere_volume,
-                    best, len(kept))
+    return TwoParts(presets, (knots_d, cdf_d), log_d, fault, *continuous)
 
 
 @dataclass(frozen=True)
