@@ -2,7 +2,8 @@
 
 Reports (bench/results/tables.json): shipped file sizes; the production generation report
 (bench/results/tables_generate.json, the output of `tti-tables generate`); the Monte Carlo rate
-of a reduced generation measured here; table_for derivation time; and the time to compute the
+of a reduced generation measured here; derive_table time, against the einsum formulation it
+replaced (baseline, same run); and the time to compute the
 ring means of a full canonical set (27 atmospheres x 37 velocities x 177 ranges x 20 bins).
 
 Run: PYTHONPATH=src .venv/bin/python bench/bench_tables.py
@@ -17,8 +18,10 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import json  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
+from unittest import mock  # noqa: E402
 
 import numpy as np  # noqa: E402
+from scipy.interpolate import CubicSpline  # noqa: E402
 
 from tti_core import constants  # noqa: E402
 from tti_core import mc_transport as mc  # noqa: E402
@@ -27,6 +30,31 @@ from tti_core.atmosphere import Atmosphere, preset  # noqa: E402
 from tti_core.signal_model import SignalModel, ring_bin_means  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def einsum_flux(kernel, asymmetry, rayleigh_fraction, absorption_ratio):
+    """Baseline: KernelLibrary.dimensionless_flux as it was until 2026-12-14, one einsum per medium
+    and the interpolating splines built on every call."""
+    f_r = np.atleast_1d(np.asarray(rayleigh_fraction, dtype=float))
+    a = np.broadcast_to(np.asarray(absorption_ratio, dtype=float), f_r.shape)
+    idx = kernel._nodes(asymmetry)
+    mix = CubicSpline(kernel.rayleigh_fraction[idx], np.eye(idx.size))(f_r) if idx.size > 1 else np.ones((f_r.size, 1))
+    along_a = CubicSpline(kernel.absorption_nodes, np.eye(kernel.absorption_nodes.size))(a)
+    out = np.zeros((f_r.size, kernel.tau.size, kernel.psi_edges_rad.size - 1))
+    for node, medium in enumerate(idx):
+        out += mix[:, node, None, None] * np.exp(np.einsum("nm,mtp->ntp", along_a, kernel.log_transform[medium]))
+    return out * np.exp(-a[:, None, None] * kernel.tau[None, :, None])
+
+
+def derive_ms(kernel, atmospheres, rounds: int = 5) -> dict:
+    """Median and max time (ms) of derive_table over the atmospheres, each derived `rounds` times."""
+    times = []
+    for _ in range(rounds):
+        for atmosphere in atmospheres:
+            t0 = time.perf_counter()
+            st.derive_table(atmosphere, kernel)
+            times.append(time.perf_counter() - t0)
+    return {"median": round(1e3 * float(np.median(times)), 2), "max": round(1e3 * max(times), 1)}
 
 
 def main():
@@ -41,12 +69,12 @@ def main():
     result["mc_packets_per_s_one_core"] = round(packets / seconds)
     result["full_kernel_one_core_estimate_s"] = round(len(st.kernel_media()) * st.DEFAULT_PACKETS * seconds / packets)
     kernel = st.load_kernel()
-    derive = []
-    for atmosphere in [preset(n) for n in range(1, 28)] + [Atmosphere(70.0, 8.0, "urban", 500.0)]:
-        t0 = time.perf_counter()
-        st.derive_table(atmosphere, kernel)
-        derive.append(time.perf_counter() - t0)
-    result["derive_table_ms"] = {"median": round(1e3 * float(np.median(derive)), 1), "max": round(1e3 * max(derive), 1)}
+    atmospheres = [preset(n) for n in range(1, 28)] + [Atmosphere(70.0, 8.0, "urban", 500.0)]
+    result["derive_table_ms"] = derive_ms(kernel, atmospheres)
+    with mock.patch.object(st.KernelLibrary, "dimensionless_flux", einsum_flux):
+        result["derive_table_einsum_baseline_ms"] = derive_ms(kernel, atmospheres)
+    result["derive_table_speedup"] = round(result["derive_table_einsum_baseline_ms"]["median"]
+                                           / result["derive_table_ms"]["median"], 2)
     velocities = np.arange(200.0, 1101.0, 25.0)[:, None]
     ranges = np.arange(100.0, 4501.0, 25.0)[None, :]
     t0 = time.perf_counter()
