@@ -20,7 +20,8 @@ from tti_core.evaluation.cases import named_set
 from tti_core.evaluation.metrics import case_metrics, pool
 from tti_core.evaluation.report import paired_wins
 from tti_core.evaluation.results import read_rows
-from tti_core.evaluation.sampling import StreamMeans, draw_fast
+from tti_core.evaluation.runner import case_draws
+from tti_core.evaluation.sampling import StreamMeans
 from tti_core.evaluation.signals import signal_model, stream_means
 from tti_core.joint_continuous import PRESET_PRIOR_MASS, continuous_model, posterior_parts
 from tti_core.joint_eval import JOINT_CONTINUOUS_REPS
@@ -30,13 +31,13 @@ MASSES = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995, 0.999)
 
 
 def _case_rows(args) -> list[dict]:
-    """One case's metric rows, one per mass, from the campaign's draws of it (runner.evaluate_chunk:
-    max(reps_rings, reps_window) repetitions from the case's seed, the first few used)."""
+    """One case's metric rows, one per mass, from the campaign's draws of it (runner.case_draws,
+    the first JOINT_CONTINUOUS_REPS used)."""
     case, masses = args
     means = stream_means(signal_model(case.make_atmosphere(), case.azimuth_deg, case.elevation_deg),
                          [case.intensity_mw_sr], [case.velocity_mps], [case.range_m])
-    draws = draw_fast(StreamMeans(rings=means.rings[0], window=means.window[0]),
-                      max(case.reps_rings, case.reps_window), case.seed)
+    draws = case_draws(case, StreamMeans(rings=means.rings[0], window=means.window[0]),
+                       max(case.reps_rings, case.reps_window))
     model = continuous_model(case.azimuth_deg, case.elevation_deg)
     parts = [posterior_parts(draws.rings[k], draws.window[k], model) for k in range(JOINT_CONTINUOUS_REPS)]
     return [{**asdict(case), "tti_s": case.tti_s, "estimator": f"mass {m:g}",

@@ -76,11 +76,7 @@ def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str
     result = ChunkResult(rows=[], bounds=[])
     for k, (index, case) in enumerate(chunk):
         reps = max(e.reps(case.reps_rings, case.reps_window) for e in chosen)
-        if path == "fast":
-            draws = replace(draw_fast(StreamMeans(rings=means.rings[k], window=means.window[k]), reps, case.seed),
-                            azimuth_deg=case.azimuth_deg, elevation_deg=case.elevation_deg)
-        else:
-            draws = draw_full(case, reps)
+        draws = case_draws(case, StreamMeans(rings=means.rings[k], window=means.window[k]), reps, path)
         case_fields = {"index": index, **asdict(case), "tti_s": case.tti_s}
         result.bounds.append({**case_fields, **{f"crlb_{s}_s": float(b[k]) for s, b in bounds.known.items()},
                               **{f"crlb_{s}_atm_s": float(b[k]) for s, b in bounds.nuisance.items()}})
@@ -102,6 +98,15 @@ def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str
             row["rms_over_crlb"] = row["rms_s"] / row["crlb_s"]
             result.rows.append(row)
     return result
+
+
+def case_draws(case: Case, means: StreamMeans, reps: int, path: str = "fast") -> Draws:
+    """reps repetitions of one case's streams as a campaign draws them (the first k are the same for
+    any reps >= k): fast, from its means and seed; full, through the imager."""
+    if path == "fast":
+        return replace(draw_fast(means, reps, case.seed), azimuth_deg=case.azimuth_deg,
+                       elevation_deg=case.elevation_deg)
+    return draw_full(case, reps)
 
 
 def as_the_nodes_publish(method: str, draws: Draws, estimates: list[TtiEstimate]) -> list[TtiEstimate]:
