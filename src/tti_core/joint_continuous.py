@@ -36,7 +36,7 @@ linearization that is refreshed:
 4. Ridge: each peak with mass is followed along ln T (steps of RIDGE_STEP_SD of its Laplace
    sd) until its density is RIDGE_DROP nats down or the box ends; at each point the log posterior
    is maximized over (ln J, ln v, o, s) and given its Laplace term in them and the box's cut in
-   ln v. The ln T density is interpolated between the points (PCHIP in log density) and
+   ln v, ozone and ln V (each a Gaussian's mass inside its bounds). The ln T density is interpolated between the points (PCHIP in log density) and
    integrated for the evidence. Against one Gaussian per peak (measured on every third case of
    thesis-small and offgrid, bench/preset_prior_sweep.py): pooled rms 1.14 -> 0.96 s and
    1.22 -> 1.09 s, ZMS 0.77 -> 0.95 and 1.37 -> 1.28, coverage 92.7 -> 90.2 % and 88.0 -> 87.8 %,
@@ -45,8 +45,7 @@ linearization that is refreshed:
 The TTI posterior is the mixture of the two parts' ln T marginals (mean, sd, 90 % equal-tailed
 interval, P(|TTI - tti| <= 0.2 tti)); the message gives P(a preset atmosphere) and the fitted
 atmosphere. Where no continuous peak is found (singular information) the preset part is used
-alone, as the message says. Not modelled: the ozone and visibility box's truncation of a ridge
-point's Laplace term. Cost: about 200 table builds (at most about 530), 1.6 s a window at the median
+alone, as the message says. Cost: about 200 table builds (at most about 530), 1.6 s a window at the median
 (bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
 """
 from __future__ import annotations
@@ -180,6 +179,14 @@ def _velocity_bounds(box: JointModel, log_tti):
     return np.maximum(v0, r0 - log_tti), np.minimum(v1, r1 - log_tti)
 
 
+def log_box_mass(model: ContinuousModel, phi: np.ndarray, sd: np.ndarray) -> float:
+    """ln of the mass inside the prior box (ln v at phi's ln T, ozone, ln V) of independent
+    Gaussians about phi's (ln v, o, s) with those sds: a ridge point's Laplace term, truncated."""
+    low, high = np.array([_velocity_bounds(model.presets, phi[1]), OZONE_PRIOR_PPB, model.log_vis_box]).T
+    inside = np.prod(ndtr((high - phi[2:]) / sd) - ndtr((low - phi[2:]) / sd))
+    return math.log(max(float(inside), 1e-300))
+
+
 def _evaluate(lin: Linearization, mode: str, counts, phi) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
     """(log posterior, gradient, Fisher information, means) of the linearized model at phi."""
     log_j, x, y, o, s = phi
@@ -305,29 +312,28 @@ def _seeds(model: ContinuousModel, mode: str, counts: np.ndarray):
 def _ridge(model: ContinuousModel, mode: str, counts, peak: Peak) -> tuple[np.ndarray, np.ndarray]:
     """(ln T points, log density) of a peak's ln T marginal along its ridge: at each ln T the log
     posterior maximized over (ln J, ln v, o, s), plus its Laplace term in them and the log of the
-    Gaussian mass in ln v inside the box there. From the peak outward in steps of RIDGE_STEP_SD of
+    Gaussian's mass inside the box there (the product over ln v, o and s of each one's marginal
+    mass inside its bounds: their correlation is left out). From the peak outward in steps of RIDGE_STEP_SD of
     its Laplace sd, until RIDGE_DROP nats below the peak or the box's edge; the linearization is
     rebuilt where (o, s) move more than RIDGE_TOLERANCE_SD sds from its centre."""
     def log_density(phi, evaluation):
         info = evaluation[2][np.ix_(AT_TTI, AT_TTI)]
         cov = np.linalg.inv(info)
         sign, log_det = np.linalg.slogdet(2 * np.pi * cov)
-        low, high = _velocity_bounds(model.presets, phi[1])
-        sd_y = math.sqrt(cov[1, 1])
-        inside = float(ndtr((high - phi[2]) / sd_y) - ndtr((low - phi[2]) / sd_y))
-        return evaluation[0] + 0.5 * log_det + math.log(max(inside, 1e-300)), np.sqrt(np.diag(cov))
+        sd = np.sqrt(np.diag(cov))
+        return evaluation[0] + 0.5 * log_det + log_box_mass(model, phi, sd[1:]), sd
 
     x0 = float(peak.params[1])
     step = RIDGE_STEP_SD * math.sqrt(peak.cov[1, 1])
     top, _ = log_density(peak.params, _evaluate(peak.linearization, mode, counts, peak.params))
     xs, logs = [x0], [top]
-    (r0, r1), (v0, v1) = model.presets.log_range_bounds, model.presets.log_velocity_bounds
     for direction in (-1.0, 1.0):
         phi, lin = peak.params, peak.linearization
         for k in range(1, RIDGE_POINTS + 1):
             x = x0 + direction * k * step
-            if not r0 - v1 < x < r1 - v0:
-                break
+            low, high = _velocity_bounds(model.presets, x)
+            if low >= high:
+                break  # the box holds no velocity at this ln T
             phi = phi.copy()
             phi[1] = x
             phi = _clip(model, phi, hold_tti=True)

@@ -10,8 +10,8 @@ from tti_core.estimate import ConfidenceKind, Status
 from tti_core.evaluation.sampling import draw_fast
 from tti_core.evaluation.signals import signal_model, stream_means
 from tti_core.joint import estimate_joint, stream_cells
-from tti_core.joint_continuous import (METHOD, PRESET_PRIOR_MASS, continuous_model, estimate_joint_continuous,
-                                       posterior_parts, ridge_marginal)
+from tti_core.joint_continuous import (METHOD, OZONE_PRIOR_PPB, PRESET_PRIOR_MASS, continuous_model,
+                                       estimate_joint_continuous, log_box_mass, posterior_parts, ridge_marginal)
 from tti_core.joint_model import ANNULUS_RADII_DEG
 from tti_core.signal_model import SignalModel
 
@@ -142,3 +142,21 @@ def test_the_ridge_quadrature_converges_and_is_near_laplace_on_a_bright_window(m
     assert abs(coarse[2] / fine[2] - 1) < 0.02
     assert abs(coarse[0] - peak.log_evidence) < 0.1 and abs(coarse[1] - peak.params[1]) < 0.15 * laplace_sd
     assert abs(coarse[2] / laplace_sd - 1) < 0.05
+
+
+def test_a_ridge_point_at_the_box_edge_keeps_only_the_mass_inside(model):
+    """The Laplace term is cut by the prior box: about nothing in the box's middle; half at the top
+    of the ozone range; a quarter at the top of ozone and visibility at once; half at the box's top
+    velocity (1100 m/s, inside the range limit at a TTI of 4 s)."""
+    sd = np.array([0.05, 5.0, 0.1])
+    middle = np.array([4.0, math.log(4.0), math.log(500.0), 60.0, math.log(20.0)])
+    assert log_box_mass(model, middle, sd) == pytest.approx(0.0, abs=1e-6)
+    at_ozone = middle.copy()
+    at_ozone[3] = OZONE_PRIOR_PPB[1]
+    assert log_box_mass(model, at_ozone, sd) == pytest.approx(math.log(0.5), abs=1e-6)
+    at_both = at_ozone.copy()
+    at_both[4] = model.log_vis_box[1]
+    assert log_box_mass(model, at_both, sd) == pytest.approx(math.log(0.25), abs=1e-6)
+    at_velocity = middle.copy()
+    at_velocity[2] = model.presets.log_velocity_bounds[1]
+    assert log_box_mass(model, at_velocity, sd) == pytest.approx(math.log(0.5), abs=1e-6)
