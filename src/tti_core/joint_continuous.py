@@ -18,7 +18,7 @@ part's misfit (tens of nats on bright windows) hands the posterior to the contin
 
 Continuous part. The same likelihood (four disjoint annuli per 10 Hz bin, joint.py) with ozone o
 (ppb) and ln visibility s as parameters per arena; the means J h(T, v; o, s, arena) come from
-the exact physics (signal_model: the scattering table of that atmosphere, about 5 ms each) on a
+the exact physics (signal_model: the scattering table of that atmosphere, about 4 ms each) on a
 linearization that is refreshed:
 
 1. Seeds: joint/poisson's posterior. The SEEDS most probable presets with mass start a fit each
@@ -36,8 +36,8 @@ linearization that is refreshed:
 4. Ridge: each peak with mass is followed along ln T (steps of RIDGE_STEP_SD of its Laplace
    sd) until its density is RIDGE_DROP nats down or the box ends; at each point the log posterior
    is maximized over (ln J, ln v, o, s) and given its Laplace term in them and the box's cut in
-   ln v, ozone and ln V (each a Gaussian's mass inside its bounds). The ln T density is interpolated between the points (PCHIP in log density) and
-   integrated for the evidence. Against one Gaussian per peak (measured on every third case of
+   ln v, ozone and ln V (each a Gaussian's mass inside its bounds). The ln T density is
+   interpolated between the points (PCHIP in log density) and integrated for the evidence. Against one Gaussian per peak (measured on every third case of
    thesis-small and offgrid, bench/preset_prior_sweep.py): pooled rms 1.14 -> 0.96 s and
    1.22 -> 1.09 s, ZMS 0.77 -> 0.95 and 1.37 -> 1.28, coverage 92.7 -> 90.2 % and 88.0 -> 87.8 %,
    at about 2.2 times the table builds.
@@ -45,8 +45,8 @@ linearization that is refreshed:
 The TTI posterior is the mixture of the two parts' ln T marginals (mean, sd, 90 % equal-tailed
 interval, P(|TTI - tti| <= 0.2 tti)); the message gives P(a preset atmosphere) and the fitted
 atmosphere. Where no continuous peak is found (singular information) the preset part is used
-alone, as the message says. Cost: about 200 table builds (at most about 530), 1.6 s a window at the median
-(bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
+alone, as the message says. Cost: about 200 table builds (at most about 510), 1.1 s a window at
+the median (bench/bench_joint_continuous.py); joint/poisson stays the real-time estimator.
 """
 from __future__ import annotations
 
@@ -135,7 +135,7 @@ class ContinuousModel:
                                 ring_radii_deg=ANNULUS_RADII_DEG, imager=Imager(n_pixels=n_pixels, frame_period_s=0.01),
                                 n_pixels=n_pixels)
         self.log_vis_box = (math.log(VISIBILITY_PRIOR_KM[0]), math.log(VISIBILITY_PRIOR_KM[1]))
-        self.tables_built = 0  # annulus tables built so far (the cost: about 5 ms each)
+        self.tables_built = 0  # annulus tables built so far (the cost: about 4 ms each, 5.8 with the fit around it)
         #: ln of the continuous prior's volume: ozone span x ln-visibility span x arenas
         self.log_atmosphere_volume = math.log((OZONE_PRIOR_PPB[1] - OZONE_PRIOR_PPB[0])
                                               * (self.log_vis_box[1] - self.log_vis_box[0]) * len(ARENAS))
@@ -181,7 +181,8 @@ def _velocity_bounds(box: JointModel, log_tti):
 
 def log_box_mass(model: ContinuousModel, phi: np.ndarray, sd: np.ndarray) -> float:
     """ln of the mass inside the prior box (ln v at phi's ln T, ozone, ln V) of independent
-    Gaussians about phi's (ln v, o, s) with those sds: a ridge point's Laplace term, truncated."""
+    Gaussians about phi's (ln v, o, s) with those sds: a ridge point's Laplace term, truncated
+    (one coordinate at a time: their correlation is left out)."""
     low, high = np.array([_velocity_bounds(model.presets, phi[1]), OZONE_PRIOR_PPB, model.log_vis_box]).T
     inside = np.prod(ndtr((high - phi[2:]) / sd) - ndtr((low - phi[2:]) / sd))
     return math.log(max(float(inside), 1e-300))
@@ -312,9 +313,8 @@ def _seeds(model: ContinuousModel, mode: str, counts: np.ndarray):
 def _ridge(model: ContinuousModel, mode: str, counts, peak: Peak) -> tuple[np.ndarray, np.ndarray]:
     """(ln T points, log density) of a peak's ln T marginal along its ridge: at each ln T the log
     posterior maximized over (ln J, ln v, o, s), plus its Laplace term in them and the log of the
-    Gaussian's mass inside the box there (the product over ln v, o and s of each one's marginal
-    mass inside its bounds: their correlation is left out). From the peak outward in steps of RIDGE_STEP_SD of
-    its Laplace sd, until RIDGE_DROP nats below the peak or the box's edge; the linearization is
+    Gaussian's mass inside the box there (log_box_mass). From the peak outward in steps of
+    RIDGE_STEP_SD of its Laplace sd, until RIDGE_DROP nats below the peak or the box's edge; the linearization is
     rebuilt where (o, s) move more than RIDGE_TOLERANCE_SD sds from its centre."""
     def log_density(phi, evaluation):
         info = evaluation[2][np.ix_(AT_TTI, AT_TTI)]
