@@ -7,7 +7,8 @@ Prints the 90 % coverage of the mixture (mass PRESET_PRIOR_MASS) and of each par
 share of the missed windows where the presets carry most of the posterior, the median
 P(a preset atmosphere), the continuous fit's ozone and visibility (median, and the share at
 the prior box's top), and how well a window pins the atmosphere: the median sd of ozone and
-ln V at the peak of the expected counts (the continuous fit from the truth). --ozone-max widens the ozone prior (a study of the box's edge, not a setting).
+ln V at the peak of the expected counts (the continuous fit from the truth). --ozone-max widens
+the ozone prior (a study of the box's edge, not a setting).
 """
 import os
 
@@ -21,9 +22,7 @@ import numpy as np  # noqa: E402
 
 import tti_core.joint_continuous as jc  # noqa: E402
 from tti_core.evaluation.cases import offgrid_set  # noqa: E402
-from tti_core.evaluation.runner import case_draws  # noqa: E402
-from tti_core.evaluation.sampling import StreamMeans  # noqa: E402
-from tti_core.evaluation.signals import signal_model, stream_means  # noqa: E402
+from tti_core.evaluation.runner import case_draws, case_means  # noqa: E402
 from tti_core.joint import stream_cells  # noqa: E402
 
 
@@ -33,18 +32,17 @@ def window_row(parts, tti_s: float) -> list[float]:
         return float(lower <= tti_s <= upper)
 
     mixed = parts.estimate()
+    head = [covers(mixed.interval_lower_s, mixed.interval_upper_s), parts.preset_weight()]
     presets = covers(parts.presets.interval_lower_s, parts.presets.interval_upper_s)
     if parts.best is None:
-        return [covers(mixed.interval_lower_s, mixed.interval_upper_s), 1.0, math.nan, presets, math.nan, math.nan]
-    log_ratio = parts.continuous_log_evidence - parts.preset_log_evidence + math.log(1 / jc.PRESET_PRIOR_MASS - 1)
+        return head + [math.nan, presets, math.nan, math.nan]
     continuous = jc.summary_of(*parts.continuous_cdf)
-    return [covers(mixed.interval_lower_s, mixed.interval_upper_s), 1 / (1 + math.exp(min(log_ratio, 700.0))),
-            covers(continuous[2], continuous[3]), presets, parts.best.params[3], math.exp(parts.best.params[4])]
+    return head + [covers(continuous[2], continuous[3]), presets, parts.best.params[3], math.exp(parts.best.params[4])]
 
 
 def atmosphere_sd(model, case, means) -> np.ndarray:
     """(ozone ppb, ln V) sds of the continuous fit of the expected counts, started at the truth."""
-    mode, counts, _ = stream_cells(np.asarray(means.rings[0]), np.asarray(means.window[0]).ravel(), model.presets.n_bins)
+    mode, counts, _ = stream_cells(means.rings, means.window, model.presets.n_bins)
     truth = np.array([math.log(case.intensity_mw_sr), math.log(case.tti_s), math.log(case.velocity_mps),
                       case.ozone_ppb, math.log(case.visibility_km)])
     peak = jc._fit(model, mode, counts, case.arena, truth, jc.OUTER_TOLERANCE_SD)
@@ -61,9 +59,8 @@ def main(argv=None) -> int:
     rows, sds = [], []
     for case in [c for c in offgrid_set() if c.case.startswith(a.prefix + "-")]:
         model = jc.continuous_model(case.azimuth_deg, case.elevation_deg)
-        means = stream_means(signal_model(case.make_atmosphere(), case.azimuth_deg, case.elevation_deg),
-                             [case.intensity_mw_sr], [case.velocity_mps], [case.range_m])
-        d = case_draws(case, StreamMeans(rings=means.rings[0], window=means.window[0]), a.draws)
+        means = case_means(case)
+        d = case_draws(case, means, a.draws)
         sds.append(atmosphere_sd(model, case, means))
         rows += [window_row(jc.posterior_parts(d.rings[k], d.window[k], model), case.tti_s) for k in range(a.draws)]
     covered, p_presets, continuous, presets, ozone, visibility = np.array(rows).T

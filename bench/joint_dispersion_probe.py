@@ -17,9 +17,7 @@ import argparse  # noqa: E402
 import numpy as np  # noqa: E402
 
 from tti_core.evaluation.cases import offgrid_set  # noqa: E402
-from tti_core.evaluation.runner import case_draws  # noqa: E402
-from tti_core.evaluation.sampling import StreamMeans  # noqa: E402
-from tti_core.evaluation.signals import signal_model, stream_means  # noqa: E402
+from tti_core.evaluation.runner import case_draws, case_means  # noqa: E402
 from tti_core.joint import estimate_joint  # noqa: E402
 from tti_core.joint_model import default_model  # noqa: E402
 
@@ -35,9 +33,7 @@ def main(argv=None) -> int:
     truth, ratio, rows = [], [], {"as is": []} | {f"phi, s = {s:g}": [] for s in SCALES}
     for case in offgrid_set()[::a.every]:
         model = default_model(case.azimuth_deg, case.elevation_deg)
-        means = stream_means(signal_model(case.make_atmosphere(), case.azimuth_deg, case.elevation_deg),
-                             [case.intensity_mw_sr], [case.velocity_mps], [case.range_m])
-        d = case_draws(case, StreamMeans(rings=means.rings[0], window=means.window[0]), a.draws)
+        d = case_draws(case, case_means(case), a.draws)
         for k in range(a.draws):
             plain = estimate_joint(d.rings[k], d.window[k], model)
             truth.append(case.tti_s)

@@ -20,9 +20,7 @@ from tti_core.evaluation.cases import named_set
 from tti_core.evaluation.metrics import case_metrics, pool
 from tti_core.evaluation.report import paired_wins
 from tti_core.evaluation.results import read_rows
-from tti_core.evaluation.runner import case_draws
-from tti_core.evaluation.sampling import StreamMeans
-from tti_core.evaluation.signals import signal_model, stream_means
+from tti_core.evaluation.runner import case_draws, case_means
 from tti_core.joint_continuous import PRESET_PRIOR_MASS, continuous_model, posterior_parts
 from tti_core.joint_eval import JOINT_CONTINUOUS_REPS
 
@@ -34,10 +32,7 @@ def _case_rows(args) -> list[dict]:
     """One case's metric rows, one per mass, from the campaign's draws of it (runner.case_draws,
     the first JOINT_CONTINUOUS_REPS used)."""
     case, masses = args
-    means = stream_means(signal_model(case.make_atmosphere(), case.azimuth_deg, case.elevation_deg),
-                         [case.intensity_mw_sr], [case.velocity_mps], [case.range_m])
-    draws = case_draws(case, StreamMeans(rings=means.rings[0], window=means.window[0]),
-                       max(case.reps_rings, case.reps_window))
+    draws = case_draws(case, case_means(case), max(case.reps_rings, case.reps_window))
     model = continuous_model(case.azimuth_deg, case.elevation_deg)
     parts = [posterior_parts(draws.rings[k], draws.window[k], model) for k in range(JOINT_CONTINUOUS_REPS)]
     return [{**asdict(case), "tti_s": case.tti_s, "estimator": f"mass {m:g}",

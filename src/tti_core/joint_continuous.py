@@ -37,8 +37,9 @@ linearization that is refreshed:
    sd) until its density is RIDGE_DROP nats down or the box ends; at each point the log posterior
    is maximized over (ln J, ln v, o, s) and given its Laplace term in them and the box's cut in
    ln v, ozone and ln V (each a Gaussian's mass inside its bounds). The ln T density is
-   interpolated between the points (PCHIP in log density) and integrated for the evidence. Against one Gaussian per peak (measured on every third case of
-   thesis-small and offgrid, bench/preset_prior_sweep.py): pooled rms 1.14 -> 0.96 s and
+   interpolated between the points (PCHIP in log density) and integrated for the evidence.
+   Against one Gaussian per peak (measured on every third case of thesis-small and offgrid,
+   before the cut in ozone and ln V, bench/preset_prior_sweep.py): pooled rms 1.14 -> 0.96 s and
    1.22 -> 1.09 s, ZMS 0.77 -> 0.95 and 1.37 -> 1.28, coverage 92.7 -> 90.2 % and 88.0 -> 87.8 %,
    at about 2.2 times the table builds.
 
@@ -135,7 +136,7 @@ class ContinuousModel:
                                 ring_radii_deg=ANNULUS_RADII_DEG, imager=Imager(n_pixels=n_pixels, frame_period_s=0.01),
                                 n_pixels=n_pixels)
         self.log_vis_box = (math.log(VISIBILITY_PRIOR_KM[0]), math.log(VISIBILITY_PRIOR_KM[1]))
-        self.tables_built = 0  # annulus tables built so far (the cost: about 4 ms each, 5.8 with the fit around it)
+        self.tables_built = 0  # annulus tables built so far (about 4 ms each, 5.8 with the fit around them)
         #: ln of the continuous prior's volume: ozone span x ln-visibility span x arenas
         self.log_atmosphere_volume = math.log((OZONE_PRIOR_PPB[1] - OZONE_PRIOR_PPB[0])
                                               * (self.log_vis_box[1] - self.log_vis_box[0]) * len(ARENAS))
@@ -314,8 +315,8 @@ def _ridge(model: ContinuousModel, mode: str, counts, peak: Peak) -> tuple[np.nd
     """(ln T points, log density) of a peak's ln T marginal along its ridge: at each ln T the log
     posterior maximized over (ln J, ln v, o, s), plus its Laplace term in them and the log of the
     Gaussian's mass inside the box there (log_box_mass). From the peak outward in steps of
-    RIDGE_STEP_SD of its Laplace sd, until RIDGE_DROP nats below the peak or the box's edge; the linearization is
-    rebuilt where (o, s) move more than RIDGE_TOLERANCE_SD sds from its centre."""
+    RIDGE_STEP_SD of its Laplace sd, until RIDGE_DROP nats below the peak or the box's edge; the
+    linearization is rebuilt where (o, s) move more than RIDGE_TOLERANCE_SD sds from its centre."""
     def log_density(phi, evaluation):
         info = evaluation[2][np.ix_(AT_TTI, AT_TTI)]
         cov = np.linalg.inv(info)
@@ -474,14 +475,21 @@ class TwoParts:
             estimate = replace(estimate, status=Status.STREAM_FAULT, message=f"{self.fault}; {estimate.message}")
         return estimate
 
+    def preset_weight(self, preset_prior_mass: float = PRESET_PRIOR_MASS) -> float:
+        """P(a preset atmosphere) a posteriori, with that prior mass on the presets (1 where no
+        continuous peak was found)."""
+        if self.best is None:
+            return 1.0
+        log_c = math.log(1 - preset_prior_mass) + self.continuous_log_evidence
+        log_d = math.log(preset_prior_mass) + self.preset_log_evidence
+        top = max(log_c, log_d)
+        return math.exp(log_d - top) / (math.exp(log_d - top) + math.exp(log_c - top))
+
     def _mixed(self, mass: float) -> TtiEstimate:
         presets, best = self.presets, self.best
         if best is None:
             return replace(presets, message="no continuous peak (singular information): the preset part alone")
-        log_c = math.log(1 - mass) + self.continuous_log_evidence
-        log_d = math.log(mass) + self.preset_log_evidence
-        top = max(log_c, log_d)
-        w_d = math.exp(log_d - top) / (math.exp(log_d - top) + math.exp(log_c - top))
+        w_d = self.preset_weight(mass)
         (knots_d, cdf_d), (grid_c, cdf_c) = self.preset_cdf, self.continuous_cdf
         grid = np.union1d(grid_c, knots_d)
         cdf = w_d * np.interp(grid, knots_d, cdf_d, left=0.0, right=1.0) + (1 - w_d) * np.interp(grid, grid_c, cdf_c,

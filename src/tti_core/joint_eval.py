@@ -4,7 +4,7 @@
   with the model of the case's AOA (Draws.azimuth_deg, elevation_deg), as a node builds the
   model of its own AOA (the parameter matcher's canonical set is the boresight one).
 - `estimate_joint_continuous_draws(draws, n)`: the same for "joint-cont" (joint_continuous.py), on
-  JOINT_CONTINUOUS_REPS repetitions a case (it costs about 300 times joint's time).
+  JOINT_CONTINUOUS_REPS repetitions a case (it costs about 240 times joint's time).
 - Engagement-level runs for the tracker: one simulated engagement's streams, drawn once (the
   frames of successive windows are shared, as in flight), cut into sliding windows at the ring
   rate, estimated window by window and fed to a TtiTracker. `Engagement` allows a velocity

@@ -100,6 +100,14 @@ def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str
     return result
 
 
+def case_means(case: Case) -> StreamMeans:
+    """One case's expected streams, from the model of its atmosphere and AOA (the means a chunk
+    computes for all its cases at once)."""
+    model = signal_model(case.make_atmosphere(), case.azimuth_deg, case.elevation_deg)
+    means = stream_means(model, [case.intensity_mw_sr], [case.velocity_mps], [case.range_m])
+    return StreamMeans(rings=means.rings[0], window=means.window[0])
+
+
 def case_draws(case: Case, means: StreamMeans, reps: int, path: str = "fast") -> Draws:
     """reps repetitions of one case's streams as a campaign draws them (the first k are the same for
     any reps >= k): fast, from its means and seed; full, through the imager."""
