@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 8690000000
+    nanoseconds: 8700000000
   files:
   - duration:
-      nanoseconds: 8690000000
+      nanoseconds: 8700000000
     message_count: 2582
     path: ring_level.mcap
     starting_time:
-      nanoseconds_since_epoch: 1000020000000
+      nanoseconds_since_epoch: 1000010000000
   message_count: 2582
   relative_file_paths:
   - ring_level.mcap
   ros_distro: jazzy
   starting_time:
-    nanoseconds_since_epoch: 1000020000000
+    nanoseconds_since_epoch: 1000010000000
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 63

@@ -160,30 +160,41 @@ def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov, inte
     conditional sd / RESOLVE[1] (cells of one area, a regular ln T lattice, few points for a
     strongly correlated peak). The points within Mahalanobis radius HALF_WIDTH_SD + 1 (inside
     the prior box) are scored exactly; a lattice whose outer shell (radius above HALF_WIDTH_SD)
-    still carries mass is widened twofold and rescored."""
+    still carries mass is widened twofold and only it is rescored."""
     sd_x = np.sqrt(cov[:, 0, 0])
     slope = cov[:, 0, 1] / cov[:, 0, 0]  # conditional mean of ln v per unit ln T
     sd_y_given_x = np.sqrt(np.maximum(cov[:, 1, 1] - cov[:, 0, 1] * slope, 1e-300))
     hx, hy = sd_x / RESOLVE[0], sd_y_given_x / RESOLVE[1]
     radius = np.full(atm.size, HALF_WIDTH_SD)
+    reach2 = np.full(atm.size, -1.0)  # squared radius each lattice is scored to: its points are parts[k]
+    parts = [(np.zeros(0),) * 4] * atm.size  # per lattice: Mahalanobis d^2, ln T, ln v, score
+    grow = np.arange(atm.size)
     for _ in range(MAX_WIDENINGS + 1):
-        parts = []
-        for k in range(atm.size):
+        new = []
+        for k in grow:  # only the points a new or widened lattice adds are scored
             r = radius[k] + 1
             i, j = np.meshgrid(np.arange(-np.ceil(r * RESOLVE[0]), np.ceil(r * RESOLVE[0]) + 1),
                                np.arange(-np.ceil(r * RESOLVE[1]), np.ceil(r * RESOLVE[1]) + 1), indexing="ij")
             dx = hx[k] * i.ravel()
             dy = slope[k] * dx + hy[k] * j.ravel()
-            d2 = (dx / sd_x[k]) ** 2 + ((dy - slope[k] * dx) / sd_y_given_x[k]) ** 2  # Mahalanobis
+            d2 = (dx / sd_x[k]) ** 2 + ((dy - slope[k] * dx) / sd_y_given_x[k]) ** 2
             px, py = centre[0][k] + dx, centre[1][k] + dy
-            keep = (d2 <= r**2) & model.in_box(px, py)
-            parts.append((np.full(keep.sum(), k), d2[keep] > radius[k] ** 2, px[keep], py[keep]))
-        owner, shell, px, py = (np.concatenate(p) for p in zip(*parts))
+            keep = (d2 <= r**2) & (d2 > reach2[k]) & model.in_box(px, py)
+            new.append((np.full(keep.sum(), k), d2[keep], px[keep], py[keep]))
+            reach2[k] = r**2
+        owner, d2, px, py = (np.concatenate(p) for p in zip(*new))
         score = _score(model, mode, counts, atm[owner], px, py, intensity)
-        grow = np.unique(owner[shell & (score > score.max() - MASS_CUT)])
+        for k in grow:
+            mine = owner == k
+            parts[k] = tuple(np.concatenate([a, b[mine]]) for a, b in zip(parts[k], (d2, px, py, score)))
+        best = max(float(p[3].max(initial=-np.inf)) for p in parts)
+        grow = np.array([k for k, p in enumerate(parts) if np.any((p[0] > radius[k] ** 2) & (p[3] > best - MASS_CUT))],
+                        dtype=np.int64)  # a shell (beyond the radius) that still carries mass
         if grow.size == 0:
             break
         radius[grow] *= 2
+    owner = np.concatenate([np.full(p[1].size, k) for k, p in enumerate(parts)])
+    px, py, score = (np.concatenate([p[i] for p in parts]) for i in (1, 2, 3))
     return Cells(atm[owner], px, py, hx[owner], hy[owner], score - px - 2.0 * py)
 
 
