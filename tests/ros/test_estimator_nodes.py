@@ -171,3 +171,44 @@ def test_fusion_node_equals_the_library_and_tracker_follows():
     assert len(track) >= 240 and not track[0].valid and track[-1].valid  # no track before the first window
     last_fusion = got["fusion"][max(got["fusion"])]
     assert abs(track[-1].tti_s - last_fusion.tti_s) < 0.2  # the track follows its input
+
+
+def test_fusion_continuous_estimates_the_newest_window_whenever_it_is_free():
+    """method joint/continuous: the worker takes the first window, the ones that arrive while it
+    is busy supersede each other, the newest is estimated next; each estimate equals the library's
+    on its window, and every window is either estimated or counted as superseded."""
+    from tti_core.joint_continuous import METHOD, continuous_model, estimate_joint_continuous
+    from tti_estimator.fusion import FusionNode
+    msgs, rings, window = both_streams()
+    with ros_context() as ctx:
+        probe = rclpy.create_node("probe", context=ctx)
+        fusion = make_node(FusionNode, ctx, method=METHOD, preset_prior_mass=0.3)
+        got = {}
+        probe.create_subscription(TtiEstimate, "/tti/fusion/estimate",
+                                  lambda m: got.__setitem__(stamp_to_ns(m.header.stamp), m), 1000)
+        pubs = {t: probe.create_publisher(RingSums, t, 1000) for t in ("/uv/window", "/uv/rings")}
+        nodes = [probe, fusion]
+        assert spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), nodes)
+        queue = list(msgs)  # in order, as fast as the executor takes them: the worker is busy with the first window
+        probe.create_timer(0.0, lambda: pubs[queue[0][0]].publish(queue.pop(0)[1]) if queue else None)
+        last = T0_NS + (200 + 10 * 4) * 10**7
+        assert spin_until(lambda: last in got, nodes, timeout_s=120)
+        superseded = fusion.diag.counters["windows_superseded"]
+        close([fusion, probe])
+    assert superseded >= 1 and len(got) + superseded == 5
+    model = continuous_model()
+    for stamp, est in got.items():
+        i = (stamp - T0_NS) // 10**7 // 10 - 20
+        lib = estimate_joint_continuous(rings[i:i + 20], window[10 * i:10 * i + 200], model, 0.3)
+        assert est.method == METHOD and (est.status, est.tti_s) == (lib.status, lib.tti_s)
+
+
+@pytest.mark.parametrize("values, words", [({"method": "joint/nope"}, "method"),
+                                           ({"method": "joint/continuous", "preset_prior_mass": 1.0},
+                                            "preset_prior_mass")])
+def test_fusion_refuses_an_unknown_method_or_a_prior_mass_outside_0_1(values, words):
+    from tti_estimator.fusion import FusionNode
+    from tti_ros.parameters import ParameterError
+    with ros_context() as ctx:
+        with pytest.raises(ParameterError, match=words):
+            make_node(FusionNode, ctx, **values)

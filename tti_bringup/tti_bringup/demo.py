@@ -19,15 +19,16 @@ from dataclasses import dataclass
 
 from rclpy.node import Node
 
-from tti_bringup.pipeline import ESTIMATORS, argument_parser, node_specs, parse_overrides, resolve_scenario, \
-    run_composed, selected_estimators
+from tti_bringup.pipeline import REAL_TIME_ESTIMATORS, argument_parser, node_specs, parse_overrides, \
+    resolve_scenario, run_composed, selected_estimators
 from tti_msgs.msg import EngagementTruth, TtiConfidence, TtiEstimate
 from tti_ros import qos
 from tti_ros.conversions import stamp_to_ns
 
 #: Column label of each estimator family in the live table.
 LABELS = {"param_match": "PM poisson", "param_match_thesis": "PM thesis", "curve_fit": "CF profile",
-          "curve_fit_thesis": "CF thesis", "fusion": "joint", "track": "track"}
+          "curve_fit_thesis": "CF thesis", "fusion": "joint", "fusion_continuous": "joint cont",
+          "track": "track"}
 PRINT_EVERY_S = 0.5
 
 
@@ -181,7 +182,7 @@ def plot(rows: list[Row], families: list[str], path: str, title: str) -> None:
 
 
 def main(args=None) -> int:
-    parser = argument_parser("demo", __doc__.splitlines()[0], ",".join(ESTIMATORS), processes=False)
+    parser = argument_parser("demo", __doc__.splitlines()[0], ",".join(REAL_TIME_ESTIMATORS), processes=False)
     parser.add_argument("--out", default="", help="output directory (default bags/demo/<date-time>)")
     opts = parser.parse_args(sys.argv[1:] if args is None else args)
     scenario = resolve_scenario(opts.scenario, parse_overrides(opts.set))

@@ -58,24 +58,33 @@ def yaml_value(value) -> str:
     return str(value)
 
 
-def _thesis_variant(family: str, node: str, cls: str, method: str) -> NodeSpec:
-    topics = {f"/tti/{family}/{kind}": f"/tti/{family}_thesis/{kind}" for kind in ("estimate", "confidence")}
-    return NodeSpec("tti_estimator", node, cls, f"{family}_thesis", {"method": method}, topics)
+def _variant(family: str, node: str, cls: str, method: str, name: str) -> NodeSpec:
+    """A node of a family run with another method, named name and publishing on /tti/<name>/..."""
+    topics = {f"/tti/{family}/{kind}": f"/tti/{name}/{kind}" for kind in ("estimate", "confidence")}
+    return NodeSpec("tti_estimator", node, cls, name, {"method": method}, topics)
 
 
 #: The estimators a pipeline can run. The improved variants publish on the DESIGN topics
-#: (/tti/param_match/..., /tti/curve_fit/...), the thesis variants on /tti/<family>_thesis/...
+#: (/tti/param_match/..., /tti/curve_fit/...), the thesis variants on /tti/<family>_thesis/...;
+#: fusion_continuous (joint/continuous: about 1 s a window) on /tti/fusion_continuous/...
 ESTIMATORS = {
     "param_match": NodeSpec("tti_estimator", "param_match", "tti_estimator.param_match:ParamMatchNode",
                             "param_match", {"method": "poisson"}),
-    "param_match_thesis": _thesis_variant("param_match", "param_match", "tti_estimator.param_match:ParamMatchNode",
-                                          "thesis"),
+    "param_match_thesis": _variant("param_match", "param_match", "tti_estimator.param_match:ParamMatchNode",
+                                   "thesis", "param_match_thesis"),
     "curve_fit": NodeSpec("tti_estimator", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "curve_fit",
                           {"method": "profile"}),
-    "curve_fit_thesis": _thesis_variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "thesis"),
+    "curve_fit_thesis": _variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "thesis",
+                                 "curve_fit_thesis"),
     "fusion": NodeSpec("tti_estimator", "fusion", "tti_estimator.fusion:FusionNode", "fusion"),
+    "fusion_continuous": _variant("fusion", "fusion", "tti_estimator.fusion:FusionNode", "joint/continuous",
+                                  "fusion_continuous"),
     "track": NodeSpec("tti_estimator", "tracker", "tti_estimator.tracker:TrackerNode", "tracker"),
 }
+#: The estimators that keep up with every window, the demo's and the reference bags' default:
+#: fusion_continuous estimates only the newest window whenever it is free, so what it publishes
+#: depends on the machine's speed.
+REAL_TIME_ESTIMATORS = [name for name in ESTIMATORS if name != "fusion_continuous"]
 # Each estimator name is also its topic family: it publishes /tti/<name>/estimate and /confidence.
 
 

@@ -24,7 +24,8 @@ from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
 
 #: Every topic the project publishes (DESIGN 3); the default selection.
-ESTIMATE_FAMILIES = ("param_match", "param_match_thesis", "curve_fit", "curve_fit_thesis", "fusion", "track")
+ESTIMATE_FAMILIES = ("param_match", "param_match_thesis", "curve_fit", "curve_fit_thesis", "fusion",
+                     "fusion_continuous", "track")
 PROJECT_TOPICS = ["/uv/frame", "/uv/rings", "/uv/window", "/tti/truth", "/diagnostics"] + [
     f"/tti/{family}/{kind}" for family in ESTIMATE_FAMILIES for kind in ("estimate", "confidence")]
 

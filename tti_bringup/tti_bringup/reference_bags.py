@@ -22,13 +22,13 @@ from pathlib import Path
 
 from rclpy.serialization import deserialize_message
 
-from tti_bringup.pipeline import ESTIMATORS, node_specs, resolve_scenario, run_composed
+from tti_bringup.pipeline import REAL_TIME_ESTIMATORS, node_specs, resolve_scenario, run_composed
 from tti_core.bagio import read_bag
 from tti_core.scenario import Scenario
 from tti_msgs.msg import TtiEstimate
 from tti_ros.conversions import stamp_to_ns
 
-FAMILIES = list(ESTIMATORS)
+FAMILIES = list(REAL_TIME_ESTIMATORS)  # bit for bit on replay: every window estimated
 ESTIMATE_TOPICS = [f"/tti/{f}/{kind}" for f in FAMILIES for kind in ("estimate", "confidence")]
 SUMS_TOPICS = ["/uv/rings", "/uv/window", "/tti/truth"]
 

@@ -2,30 +2,52 @@
 
 Subscribes /uv/rings and /uv/window, pairs the ring bins with the window frames of the same
 200 frames (tti_core.stream_pair), and for each new ring bin once 20 are held publishes
-/tti/fusion/estimate and /tti/fusion/confidence from one likelihood over both streams
-(tti_core.joint). A stalled or broken stream leaves the other to go alone: status STREAM_FAULT,
-the reason in the message, one log line and a /diagnostics warning (DESIGN 9).
+/tti/fusion/estimate and /tti/fusion/confidence from one likelihood over both streams. A
+stalled or broken stream leaves the other to go alone: status STREAM_FAULT, the reason in the
+message, one log line and a /diagnostics warning (DESIGN 9).
+
+method: joint/poisson (tti_core.joint, the 27 preset atmospheres: a few ms a window, every
+window) or joint/continuous (tti_core.joint_continuous: the atmosphere a preset or continuous,
+calibrated off the presets, about 1 s a window). joint/continuous runs on a worker thread and
+estimates the newest window whenever it is free: a window that arrives while it is busy
+replaces the one waiting, and is counted in /diagnostics (windows_superseded). Its estimates
+keep their window's stamp, so they arrive about a second after it; the executor's thread
+publishes them (a guard condition), so every ROS call stays on one thread.
 
     ros2 run tti_estimator fusion
+    ros2 run tti_estimator fusion --ros-args -p method:=joint/continuous
 """
 from __future__ import annotations
 
+import threading
 import time
+from collections import deque
 
 from rclpy.node import Node
 
-from tti_core.joint import METHOD, estimate_joint
+from tti_core import joint, joint_continuous
+from tti_core.estimate import TtiEstimate as TtiEstimateResult
 from tti_core.joint_model import default_model
 from tti_core.stream_pair import JointWindow, StreamPair
+from tti_core.validation import check_range
 from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate
 from tti_ros import qos
 from tti_ros.conversions import BadMessage, msg_to_ring_bin
-from tti_ros.diagnostics import Diagnostics
+from tti_ros.diagnostics import ERROR, Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
 from tti_estimator.window_node import publish_estimate
 
+METHODS = (joint.METHOD, joint_continuous.METHOD)
+#: How long destroy_node waits for a joint/continuous estimate in flight (about 1 s, at most a few).
+WORKER_JOIN_S = 10.0
+
 PARAMS = [
+    Param("method", joint.METHOD, "joint estimator: joint/poisson (every window, a few ms) or joint/continuous "
+          "(the atmosphere continuous, about 1 s a window: the newest window whenever it is free)", choices=METHODS),
+    Param("preset_prior_mass", joint_continuous.PRESET_PRIOR_MASS,
+          "joint/continuous: prior probability that the atmosphere is one of the 27 presets, in (0, 1)",
+          check=lambda v: check_range("preset_prior_mass", v, 0.0, 1.0, low_inclusive=False, high_inclusive=False)),
     Param("lag_frames", 50, "frames the window stream may lag a ring bin before the rings go alone", "frames",
           low=1, high=10000),
     Param("qos_reliability", "reliable", "reliability of the input subscriptions", choices=tuple(qos.RELIABILITY)),
@@ -40,13 +62,14 @@ class FusionNode(Node):
         self.p = declare_parameters(self, PARAMS)
         self.diag = Diagnostics(self)
         self.model = default_model()
+        self.worker = ContinuousWorker(self) if self.p.method == joint_continuous.METHOD else None
         self.pair = StreamPair(self.model.n_bins, lag_frames=self.p.lag_frames)
         self.est_pub = self.create_publisher(TtiEstimate, "/tti/fusion/estimate", qos.profile("estimates"))
         self.conf_pub = self.create_publisher(TtiConfidence, "/tti/fusion/confidence", qos.profile("estimates"))
         sums_qos = qos.profile("sums", self.p.qos_reliability)
         self.create_subscription(RingSums, "/uv/rings", lambda m: self._on(m, 3), sums_qos)
         self.create_subscription(RingSums, "/uv/window", lambda m: self._on(m, 1), sums_qos)
-        self.get_logger().info(f"/uv/rings + /uv/window -> /tti/fusion/estimate ({METHOD}), "
+        self.get_logger().info(f"/uv/rings + /uv/window -> {self.est_pub.topic_name} ({self.p.method}), "
                                f"{self.model.n_bins} bins per window")
 
     def _on(self, msg: RingSums, n_rings: int) -> None:
@@ -63,14 +86,82 @@ class FusionNode(Node):
         else:
             due = self.pair.add_frame(item.last_frame_index, item.stamp_ns, duration_ns, int(item.sums[0]))
         for window in due:
-            self._publish(window)
+            if self.worker is not None:
+                self.worker.submit(window)
+            else:
+                start = time.process_time()
+                est = joint.estimate_joint(window.rings, window.window, self.model)
+                self.publish(window, est.with_compute_time(time.process_time() - start))
 
-    def _publish(self, window: JointWindow) -> None:
-        start = time.process_time()
-        est = estimate_joint(window.rings, window.window, self.model)
-        est = est.with_compute_time(time.process_time() - start)
+    def publish(self, window: JointWindow, est) -> None:
+        """Publish one window's estimate, stamped at the window's end."""
         n = self.model.n_bins if window.rings is not None else len(window.window)
         publish_estimate(self, est, window.stamp_ns, window.start_ns, n)
+
+    def destroy_node(self) -> None:
+        if self.worker is not None:
+            self.worker.stop()
+        super().destroy_node()
+
+
+class ContinuousWorker:
+    """joint/continuous on one background thread: it takes the newest waiting window each time it
+    is free (a newer window supersedes the one waiting) and estimates it; a guard condition hands
+    the estimate back to the node's executor, which publishes it (ROS calls stay on one thread)."""
+
+    def __init__(self, node: FusionNode):
+        self.node = node
+        self.model = joint_continuous.continuous_model()  # built once (a few seconds)
+        self._waiting: JointWindow | None = None
+        self._done: deque[tuple[JointWindow, TtiEstimateResult | None, str]] = deque()
+        self._stopping = False
+        self._wake = threading.Condition()
+        self._guard = node.create_guard_condition(self.publish_done)
+        self._thread = threading.Thread(target=self._loop, name="joint_continuous", daemon=True)
+        self._thread.start()
+
+    def submit(self, window: JointWindow) -> None:
+        """Queue the window for the next free moment, replacing any window still waiting."""
+        with self._wake:
+            if self._waiting is not None:
+                self.node.diag.counters["windows_superseded"] += 1
+            self._waiting = window
+            self._wake.notify()
+
+    def publish_done(self) -> None:
+        """Publish the finished estimates (on the executor's thread)."""
+        while self._done:
+            window, est, error = self._done.popleft()
+            if est is None:
+                self.node.diag.problem("estimator_error", f"{joint_continuous.METHOD} failed on a window: {error}",
+                                       ERROR)
+            else:
+                self.node.publish(window, est)
+
+    def stop(self) -> None:
+        """End the thread after the estimate in flight (a waiting window is dropped) and publish
+        what it finished."""
+        with self._wake:
+            self._stopping = True
+            self._wake.notify()
+        self._thread.join(WORKER_JOIN_S)
+        self.publish_done()
+
+    def _loop(self) -> None:
+        while True:
+            with self._wake:
+                while self._waiting is None and not self._stopping:
+                    self._wake.wait()
+                if self._stopping:
+                    return
+                window, self._waiting = self._waiting, None
+            try:
+                est = joint_continuous.estimate_joint_continuous(window.rings, window.window, self.model,
+                                                                 self.node.p.preset_prior_mass)
+                self._done.append((window, est, ""))
+            except Exception as err:  # noqa: BLE001 - reported on /diagnostics, the thread goes on
+                self._done.append((window, None, f"{type(err).__name__}: {err}"))
+            self._guard.trigger()
 
 
 def main(args=None) -> int:
