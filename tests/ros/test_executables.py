@@ -89,6 +89,53 @@ def test_starts_is_visible_and_stops_on_sigint(package, name, tmp_path, recorded
     assert code == 0, f"{package}/{name} exited {code} on SIGINT:\n{err}"
 
 
+def _children(pid: int) -> set[int]:
+    """The live child processes of pid (from /proc)."""
+    out = set()
+    for entry in os.listdir("/proc"):
+        try:
+            if entry.isdigit() and open(f"/proc/{entry}/stat").read().rsplit(")", 1)[1].split()[1] == str(pid):
+                out.add(int(entry))
+        except OSError:
+            continue
+    return out
+
+
+def _is_worker(pid: int) -> bool:
+    """Whether pid is a multiprocessing worker (not its resource tracker, which ignores signals too)."""
+    try:
+        return "spawn_main" in open(f"/proc/{pid}/cmdline").read()
+    except OSError:
+        return False
+
+
+def _ignores_stop_signals(pid: int) -> bool:
+    """Whether pid ignores SIGINT and SIGTERM (the SigIgn mask in /proc)."""
+    try:
+        ignored = int(next(line for line in open(f"/proc/{pid}/status") if line.startswith("SigIgn:")).split()[1], 16)
+    except (OSError, StopIteration):
+        return False
+    return all(ignored >> (sig - 1) & 1 for sig in (signal.SIGINT, signal.SIGTERM))
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_fusion_continuous_stops_cleanly_with_its_worker_process(sig):
+    """method joint/continuous starts a worker process; once it is up, a stop signal to the whole
+    process group (as Ctrl-C sends) ends both, exit 0, no traceback."""
+    proc = spawn("tti_estimator", "fusion", "-p", "method:=joint/continuous", start_new_session=True)
+    with ros_context() as ctx:
+        probe = rclpy.create_node("probe", context=ctx)
+        assert spin_until(lambda: "fusion" in probe.get_node_names() or proc.poll() is not None, [probe])
+        assert spin_until(lambda: any(_is_worker(c) and _ignores_stop_signals(c) for c in _children(proc.pid))
+                          or proc.poll() is not None, [probe])  # the worker is up (its initializer ran)
+        probe.destroy_node()
+    workers = {c for c in _children(proc.pid) if _is_worker(c)}
+    os.killpg(proc.pid, sig)  # the group: the worker gets the signal too, and must leave it to the node
+    code, _, err = stop(proc, sig)
+    assert code == 0 and "Traceback" not in err, err
+    assert workers and not any(os.path.exists(f"/proc/{c}") for c in workers), "the worker outlived the node"
+
+
 @pytest.mark.parametrize("package, name, params, words", [
     ("tti_bringup", "record", ["output:={existing}"], ("output", "exists already")),
     # 12.6 km is beyond ATM 1's scattering table (5 km visibility): refused at start, not in the first frame

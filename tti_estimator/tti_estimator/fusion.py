@@ -8,25 +8,27 @@ message, one log line and a /diagnostics warning (DESIGN 9).
 
 method: joint/poisson (tti_core.joint, the 27 preset atmospheres: a few ms a window, every
 window) or joint/continuous (tti_core.joint_continuous: the atmosphere a preset or continuous,
-calibrated off the presets, about 1 s a window). joint/continuous runs on a worker thread and
-estimates the newest window whenever it is free: a window that arrives while it is busy
-replaces the one waiting, and is counted in /diagnostics (windows_superseded). Its estimates
-keep their window's stamp, so they arrive about a second after it; the executor's thread
-publishes them (a guard condition), so every ROS call stays on one thread.
+calibrated off the presets, about 1 s a window). joint/continuous runs in a worker process
+(continuous_process) and estimates the newest window whenever it is free: a window that
+arrives while it is busy replaces the one waiting, and is counted in /diagnostics
+(windows_superseded). Its estimates keep their window's stamp, so they arrive about a second
+after it; the executor's thread publishes them (a guard condition), so every ROS call stays on
+one thread.
 
     ros2 run tti_estimator fusion
     ros2 run tti_estimator fusion --ros-args -p method:=joint/continuous
 """
 from __future__ import annotations
 
-import threading
+import multiprocessing
 import time
 from collections import deque
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 from rclpy.node import Node
 
 from tti_core import joint, joint_continuous
-from tti_core.estimate import TtiEstimate as TtiEstimateResult
 from tti_core.joint_model import default_model
 from tti_core.stream_pair import JointWindow, StreamPair
 from tti_core.validation import check_range
@@ -36,12 +38,10 @@ from tti_ros.conversions import BadMessage, msg_to_ring_bin
 from tti_ros.diagnostics import ERROR, Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
+from tti_estimator import continuous_process
 from tti_estimator.window_node import publish_estimate
 
 METHODS = (joint.METHOD, joint_continuous.METHOD)
-#: How long destroy_node waits for a joint/continuous estimate in flight (about 1 s, at most a few).
-WORKER_JOIN_S = 10.0
-
 PARAMS = [
     Param("method", joint.METHOD, "joint estimator: joint/poisson (every window, a few ms) or joint/continuous "
           "(the atmosphere continuous, about 1 s a window: the newest window whenever it is free)", choices=METHODS),
@@ -105,63 +105,65 @@ class FusionNode(Node):
 
 
 class ContinuousWorker:
-    """joint/continuous on one background thread: it takes the newest waiting window each time it
-    is free (a newer window supersedes the one waiting) and estimates it; a guard condition hands
-    the estimate back to the node's executor, which publishes it (ROS calls stay on one thread)."""
+    """joint/continuous in one worker process (continuous_process: a thread would starve the
+    executor of the GIL). It is sent the newest waiting window each time it is free (a newer
+    window supersedes the one waiting); a guard condition hands each estimate back to the node's
+    executor, which publishes it, so every ROS call stays on the executor's thread."""
 
     def __init__(self, node: FusionNode):
         self.node = node
-        self.model = joint_continuous.continuous_model()  # built once (a few seconds)
         self._waiting: JointWindow | None = None
-        self._done: deque[tuple[JointWindow, TtiEstimateResult | None, str]] = deque()
-        self._stopping = False
-        self._wake = threading.Condition()
-        self._guard = node.create_guard_condition(self.publish_done)
-        self._thread = threading.Thread(target=self._loop, name="joint_continuous", daemon=True)
-        self._thread.start()
+        self._busy = False
+        self._done: deque = deque()  # (window, future) finished in the pool's thread
+        self._guard = node.create_guard_condition(self._on_done)
+        self._pool = self._new_pool()
+
+    @staticmethod
+    def _new_pool() -> ProcessPoolExecutor:
+        pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=continuous_process.start)
+        pool.submit(continuous_process.ready)  # starts it now: the model is built while the first window fills
+        return pool
 
     def submit(self, window: JointWindow) -> None:
-        """Queue the window for the next free moment, replacing any window still waiting."""
-        with self._wake:
+        """Send the window if the worker is free, else let it wait (replacing any window waiting)."""
+        if self._busy:
             if self._waiting is not None:
                 self.node.diag.counters["windows_superseded"] += 1
             self._waiting = window
-            self._wake.notify()
+            return
+        self._busy = True
+        future = self._pool.submit(continuous_process.estimate, window.rings, window.window,
+                                   self.node.p.preset_prior_mass)
+        future.add_done_callback(lambda f: (self._done.append((window, f)), self._guard.trigger()))
 
-    def publish_done(self) -> None:
-        """Publish the finished estimates (on the executor's thread)."""
+    def _on_done(self) -> None:
+        """Publish the finished estimates (executor thread), then send the window waiting."""
+        self._publish_done()
+        self._busy = False
+        if self._waiting is not None:
+            window, self._waiting = self._waiting, None
+            self.submit(window)
+
+    def _publish_done(self) -> None:
         while self._done:
-            window, est, error = self._done.popleft()
-            if est is None:
-                self.node.diag.problem("estimator_error", f"{joint_continuous.METHOD} failed on a window: {error}",
-                                       ERROR)
-            else:
-                self.node.publish(window, est)
+            window, future = self._done.popleft()
+            if future.cancelled():
+                continue
+            error = future.exception()
+            if error is None:
+                self.node.publish(window, future.result())
+                continue
+            self.node.diag.problem("estimator_error", f"{joint_continuous.METHOD} failed on a window: "
+                                   f"{type(error).__name__}: {error}", ERROR)
+            if isinstance(error, BrokenProcessPool):  # the worker died: start another
+                self._pool.shutdown(wait=False)
+                self._pool = self._new_pool()
 
     def stop(self) -> None:
-        """End the thread after the estimate in flight (a waiting window is dropped) and publish
-        what it finished."""
-        with self._wake:
-            self._stopping = True
-            self._wake.notify()
-        self._thread.join(WORKER_JOIN_S)
-        self.publish_done()
-
-    def _loop(self) -> None:
-        while True:
-            with self._wake:
-                while self._waiting is None and not self._stopping:
-                    self._wake.wait()
-                if self._stopping:
-                    return
-                window, self._waiting = self._waiting, None
-            try:
-                est = joint_continuous.estimate_joint_continuous(window.rings, window.window, self.model,
-                                                                 self.node.p.preset_prior_mass)
-                self._done.append((window, est, ""))
-            except Exception as err:  # noqa: BLE001 - reported on /diagnostics, the thread goes on
-                self._done.append((window, None, f"{type(err).__name__}: {err}"))
-            self._guard.trigger()
+        """Wait for the estimate in flight, publish it, and end the worker (a waiting window is dropped)."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._publish_done()
 
 
 def main(args=None) -> int:
