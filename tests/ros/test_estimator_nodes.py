@@ -173,28 +173,44 @@ def test_fusion_node_equals_the_library_and_tracker_follows():
     assert abs(track[-1].tti_s - last_fusion.tti_s) < 0.2  # the track follows its input
 
 
-def test_fusion_continuous_estimates_the_newest_window_whenever_it_is_free():
-    """method joint/continuous: the worker takes the first window, the ones that arrive while it
-    is busy supersede each other, the newest is estimated next; each estimate equals the library's
-    on its window, and every window is either estimated or counted as superseded."""
-    from tti_core.joint_continuous import METHOD, continuous_model, estimate_joint_continuous
+LAST_WINDOW_NS = T0_NS + (200 + 10 * 4) * 10**7  # the stamp of both_streams()'s fifth and last window
+
+
+def run_fusion_continuous(msgs, before_streaming=lambda fusion: None, **params):
+    """A fusion node with method joint/continuous fed msgs in order, as fast as the executor takes
+    them, until the last window's estimate is out: (estimates by stamp, its diagnostics counters,
+    the pid of its worker process at the end). before_streaming(node) runs once the topics match."""
+    import os
+
+    from tti_core.joint_continuous import METHOD
     from tti_estimator.fusion import FusionNode
-    msgs, rings, window = both_streams()
     with ros_context() as ctx:
         probe = rclpy.create_node("probe", context=ctx)
-        fusion = make_node(FusionNode, ctx, method=METHOD, preset_prior_mass=0.3)
+        fusion = make_node(FusionNode, ctx, method=METHOD, **params)
         got = {}
         probe.create_subscription(TtiEstimate, "/tti/fusion/estimate",
                                   lambda m: got.__setitem__(stamp_to_ns(m.header.stamp), m), 1000)
         pubs = {t: probe.create_publisher(RingSums, t, 1000) for t in ("/uv/window", "/uv/rings")}
         nodes = [probe, fusion]
         assert spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), nodes)
-        queue = list(msgs)  # in order, as fast as the executor takes them: the worker is busy with the first window
+        before_streaming(fusion)
+        queue = list(msgs)
         probe.create_timer(0.0, lambda: pubs[queue[0][0]].publish(queue.pop(0)[1]) if queue else None)
-        last = T0_NS + (200 + 10 * 4) * 10**7
-        assert spin_until(lambda: last in got, nodes, timeout_s=120)
-        superseded = fusion.diag.counters["windows_superseded"]
+        assert spin_until(lambda: LAST_WINDOW_NS in got, nodes, timeout_s=120)
+        counters = dict(fusion.diag.counters)
+        worker_pid = fusion.worker._pool.submit(os.getpid).result(timeout=60)
         close([fusion, probe])
+    return got, counters, worker_pid
+
+
+def test_fusion_continuous_estimates_the_newest_window_whenever_it_is_free():
+    """method joint/continuous: the worker takes the first window, the ones that arrive while it
+    is busy supersede each other, the newest is estimated next; each estimate equals the library's
+    on its window, and every window is either estimated or counted as superseded."""
+    from tti_core.joint_continuous import METHOD, continuous_model, estimate_joint_continuous
+    msgs, rings, window = both_streams()
+    got, counters, _ = run_fusion_continuous(msgs, preset_prior_mass=0.3)
+    superseded = counters.get("windows_superseded", 0)
     assert superseded >= 1 and len(got) + superseded == 5
     model = continuous_model()
     for stamp, est in got.items():
@@ -212,3 +228,23 @@ def test_fusion_refuses_an_unknown_method_or_a_prior_mass_outside_0_1(values, wo
     with ros_context() as ctx:
         with pytest.raises(ParameterError, match=words):
             make_node(FusionNode, ctx, **values)
+
+
+def test_fusion_continuous_replaces_a_worker_process_that_died():
+    """The worker is killed (SIGKILL) before the windows come: the node reports it on
+    /diagnostics, starts another worker and goes on estimating."""
+    import os
+    import signal
+    import time
+
+    from tti_core.joint_continuous import METHOD
+    killed = []
+
+    def kill_worker(fusion):
+        killed.append(fusion.worker._pool.submit(os.getpid).result(timeout=60))  # the worker is up: its pid
+        os.kill(killed[0], signal.SIGKILL)
+        time.sleep(1.0)  # the pool sees its process gone
+
+    got, counters, worker_pid = run_fusion_continuous(both_streams()[0], kill_worker)
+    assert counters.get("worker_restarts") == 1 and worker_pid != killed[0]
+    assert got and all(m.method == METHOD for m in got.values())

@@ -132,9 +132,13 @@ class ContinuousWorker:
                 self.node.diag.counters["windows_superseded"] += 1
             self._waiting = window
             return
+        args = (continuous_process.estimate, window.rings, window.window, self.node.p.preset_prior_mass)
+        try:
+            future = self._pool.submit(*args)
+        except BrokenProcessPool as error:  # the worker died while idle: report it, start another
+            self._restart(error)
+            future = self._pool.submit(*args)
         self._busy = True
-        future = self._pool.submit(continuous_process.estimate, window.rings, window.window,
-                                   self.node.p.preset_prior_mass)
         future.add_done_callback(lambda f: (self._done.append((window, f)), self._guard.trigger()))
 
     def _on_done(self) -> None:
@@ -153,12 +157,17 @@ class ContinuousWorker:
             error = future.exception()
             if error is None:
                 self.node.publish(window, future.result())
-                continue
-            self.node.diag.problem("estimator_error", f"{joint_continuous.METHOD} failed on a window: "
-                                   f"{type(error).__name__}: {error}", ERROR)
-            if isinstance(error, BrokenProcessPool):  # the worker died: start another
-                self._pool.shutdown(wait=False)
-                self._pool = self._new_pool()
+            elif isinstance(error, BrokenProcessPool):  # the worker died on this window: start another
+                self._restart(error)
+            else:
+                self.node.diag.problem("estimator_error", f"{joint_continuous.METHOD} failed on a window: "
+                                       f"{type(error).__name__}: {error}", ERROR)
+
+    def _restart(self, error: BaseException) -> None:
+        self.node.diag.problem("worker_restarts", f"the {joint_continuous.METHOD} worker process died ({error}); "
+                               "starting another", ERROR)
+        self._pool.shutdown(wait=False)
+        self._pool = self._new_pool()
 
     def stop(self) -> None:
         """Wait for the estimate in flight, publish it, and end the worker (a waiting window is dropped)."""
