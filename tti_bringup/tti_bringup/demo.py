@@ -96,6 +96,15 @@ class Monitor(Node):
             self._next_print = (math.floor(elapsed_s / PRINT_EVERY_S + 1e-9) + 1) * PRINT_EVERY_S
             self._print_row(stamp)
 
+    def completed_rows(self) -> list[Row]:
+        """The rows, each with the truth at its stamp: an estimate can be taken before the truth of
+        its own frame (the executor serves the two subscriptions in either order), so the truth
+        is looked up again once the run is over."""
+        for row in self.rows:
+            if not math.isfinite(row.true_tti_s):
+                row.true_tti_s = self.truth.get(round(row.stamp_s * 1e9), math.nan)
+        return self.rows
+
     def _print_row(self, stamp: int) -> None:
         at_s = stamp * 1e-9
         cells = "".join(f"{format_estimate(self.latest.get(f), at_s):>22}" for f in self.families)
@@ -197,7 +206,7 @@ def main(args=None) -> int:
           f"{scenario.start_range_m_effective:g} m, atmosphere {scenario.atmosphere or 'explicit'}, "
           f"{'as fast as possible' if opts.fast else 'real time'}", flush=True)
     code = run_composed(specs, extra_nodes=[make_monitor])
-    rows = monitors[0].rows if monitors else []
+    rows = monitors[0].completed_rows() if monitors else []
     if not rows:
         print("demo: no estimates arrived", file=sys.stderr)
         return code or 1

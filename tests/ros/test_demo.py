@@ -1,0 +1,33 @@
+"""The main job (`make demo`): the default engagement through every real-time estimator, with
+the estimates, their truth, a plot and a bag written, and a summary printed."""
+import csv
+import math
+import subprocess
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rostools import executable  # noqa: E402
+from tti_bringup.demo import LABELS  # noqa: E402
+from tti_bringup.pipeline import REAL_TIME_ESTIMATORS  # noqa: E402
+
+pytestmark = pytest.mark.ros
+N_WINDOWS = 63  # the default engagement (871 frames): one estimate a ring bin once 20 are held
+
+
+@pytest.mark.parametrize("speed", [["--fast"], []], ids=["fast", "real_time"])
+def test_demo_writes_every_estimate_with_its_truth(tmp_path, speed):
+    out = tmp_path / "demo"
+    proc = subprocess.run([str(executable("tti_bringup", "demo")), *speed, "--out", str(out)], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (out / "bag" / "metadata.yaml").is_file() and (out / "estimates.png").stat().st_size > 10_000
+    rows = list(csv.DictReader(open(out / "estimates.csv")))
+    for family in REAL_TIME_ESTIMATORS:
+        mine = [r for r in rows if r["family"] == family]
+        assert len(mine) == N_WINDOWS and all(math.isfinite(float(r["true_tti_s"])) for r in mine), family
+        assert f"{LABELS[family]:>12}: " in proc.stdout
+    joint = [r for r in rows if r["family"] == "fusion"]
+    rms = math.sqrt(sum((float(r["tti_s"]) - float(r["true_tti_s"])) ** 2 for r in joint) / len(joint))
+    assert rms < 0.5  # measured 0.16 s
