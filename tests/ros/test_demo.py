@@ -17,7 +17,7 @@ N_WINDOWS = 63  # the default engagement (871 frames): one estimate a ring bin o
 
 
 #: Real time is slow-marked: its nodes share one executor at the frames' own pace, and a stall of
-#: more than the 1.5 s drain (a loaded machine: one of three fresh-clone suites) leaves the last
+#: more than the 1.5 s drain (it happened in a fresh-clone suite: 17 of 63) leaves the last
 #: windows unestimated when the engagement ends. --fast waits for the nodes: nothing can drop.
 @pytest.mark.parametrize("speed", [["--fast"], pytest.param([], marks=pytest.mark.slow)], ids=["fast", "real_time"])
 def test_demo_writes_every_estimate_with_its_truth(tmp_path, speed):
