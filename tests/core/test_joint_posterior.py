@@ -39,23 +39,19 @@ def test_widened_lattices_hold_each_point_once_and_match_a_fine_grid(monkeypatch
     model = default_model()
     d = draw_fast(stream_means(signal_model(preset(5)), 5.0, 250.0, 3000.0), 2, seed=5)
     mode, counts, _ = stream_cells(d.rings[1], d.window[1], model.n_bins)
-    scored, lattices = [], jp._local_lattices
+    score, lattices, scorings, in_lattices = jp._score, jp._local_lattices, [], []
 
-    def counted_score(*args):
-        scored.append(np.size(args[3]))
-        return jp._score.__wrapped__(*args)
+    def local_lattices(*args):  # how many scorings the local lattices make
+        before = len(scorings)
+        out = lattices(*args)
+        in_lattices.append(len(scorings) - before)
+        return out
 
-    def local_lattices(*args):
-        monkeypatch.setattr(jp, "_score", counted_score)
-        try:
-            return lattices(*args)
-        finally:
-            monkeypatch.setattr(jp, "_score", counted_score.__wrapped__)
-
-    counted_score.__wrapped__ = jp._score
+    monkeypatch.setattr(jp, "_score", lambda *args: scorings.append(args) or score(*args))
     monkeypatch.setattr(jp, "_local_lattices", local_lattices)
     cells, _, intensity = jp.posterior_cells(model, mode, counts)
-    assert len(scored) >= 3  # the first lattices and at least two widenings
+    monkeypatch.undo()
+    assert in_lattices and in_lattices[0] >= 3  # the first lattices and at least two widenings
     points = np.stack([cells.atm, np.round(cells.x, 12), np.round(cells.y, 12)], axis=1)
     assert np.unique(points, axis=0).shape[0] == points.shape[0]
     mean, sd, *_ = tti_summary(cells, 0.90, 0.2)

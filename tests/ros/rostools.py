@@ -53,6 +53,17 @@ def reap_spawned() -> None:
                 proc.communicate()
 
 
+def proc_status(pid: int, field: str) -> str | None:
+    """One field of /proc/<pid>/status (e.g. 'VmRSS', 'SigIgn'), or None if the process is gone."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith(field + ":"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        return None
+    return None
+
+
 def stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout_s: float = TIMEOUT_S) -> tuple[int, str, str]:
     """Send sig, wait for the exit; return (exit code, stdout, stderr). Kills if it hangs."""
     if proc.poll() is None:

@@ -14,7 +14,7 @@ pytest.importorskip("rclpy")
 import rclpy  # noqa: E402
 from ament_index_python.packages import get_package_prefix  # noqa: E402
 
-from rostools import executable, ros_context, spawn, spin_until, stop  # noqa: E402
+from rostools import executable, proc_status, ros_context, spawn, spin_until, stop  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -111,11 +111,8 @@ def _is_worker(pid: int) -> bool:
 
 def _ignores_stop_signals(pid: int) -> bool:
     """Whether pid ignores SIGINT and SIGTERM (the SigIgn mask in /proc)."""
-    try:
-        ignored = int(next(line for line in open(f"/proc/{pid}/status") if line.startswith("SigIgn:")).split()[1], 16)
-    except (OSError, StopIteration):
-        return False
-    return all(ignored >> (sig - 1) & 1 for sig in (signal.SIGINT, signal.SIGTERM))
+    ignored = proc_status(pid, "SigIgn")
+    return ignored is not None and all(int(ignored, 16) >> (sig - 1) & 1 for sig in (signal.SIGINT, signal.SIGTERM))
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])

@@ -8,7 +8,6 @@ frame per second (197 kB) over 10 minutes would exceed it.
 """
 import signal
 import time
-from pathlib import Path
 
 import pytest
 
@@ -16,7 +15,7 @@ pytest.importorskip("rclpy")
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
-from rostools import ros_context, spawn, stop  # noqa: E402
+from rostools import proc_status, ros_context, spawn, stop  # noqa: E402
 from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -24,10 +23,8 @@ GROWTH_LIMIT_MB = 40.0
 
 
 def rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
+    rss = proc_status(pid, "VmRSS")  # "123456 kB"
+    return int(rss.split()[0]) / 1024 if rss else float("nan")
 
 
 def soak(seconds: float, tmp_path):

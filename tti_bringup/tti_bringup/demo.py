@@ -88,7 +88,7 @@ class Monitor(Node):
         if est is None:
             return
         row = Row(stamp * 1e-9, family, est.method, est.valid, est.status, est.tti_s, msg.interval_lower_s,
-                  msg.interval_upper_s, msg.interval_level, self.truth.get(stamp, math.nan))
+                  msg.interval_upper_s, msg.interval_level, math.nan)  # the truth: completed_rows
         self.rows.append(row)
         self.latest[family] = row
         elapsed_s = (stamp - self._t0) * 1e-9 if self._t0 is not None else -1.0
@@ -101,8 +101,7 @@ class Monitor(Node):
         its own frame (the executor serves the two subscriptions in either order), so the truth
         is looked up again once the run is over."""
         for row in self.rows:
-            if not math.isfinite(row.true_tti_s):
-                row.true_tti_s = self.truth.get(round(row.stamp_s * 1e9), math.nan)
+            row.true_tti_s = self.truth.get(round(row.stamp_s * 1e9), math.nan)
         return self.rows
 
     def _print_row(self, stamp: int) -> None:

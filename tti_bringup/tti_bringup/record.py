@@ -17,6 +17,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
+from tti_bringup.pipeline import ESTIMATORS
 from tti_core.bagio import COMPRESSION, BagWriter, project_typestore, qos_entry
 from tti_ros.diagnostics import Diagnostics
 from tti_ros.msgtypes import import_message_type, project_msg_dirs
@@ -24,8 +25,7 @@ from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
 
 #: Every topic the project publishes (DESIGN 3); the default selection.
-ESTIMATE_FAMILIES = ("param_match", "param_match_thesis", "curve_fit", "curve_fit_thesis", "fusion",
-                     "fusion_continuous", "track")
+ESTIMATE_FAMILIES = tuple(ESTIMATORS)  # each estimator name is its topic family
 PROJECT_TOPICS = ["/uv/frame", "/uv/rings", "/uv/window", "/tti/truth", "/diagnostics"] + [
     f"/tti/{family}/{kind}" for family in ESTIMATE_FAMILIES for kind in ("estimate", "confidence")]
 
