@@ -217,12 +217,15 @@ class JointModel:
         return self._coarse[mode]
 
 
-_DEFAULT: dict[tuple, JointModel] = {}
+MODELS_KEPT = 8  # default_model's cache: about 55 MB a model, the least recently used goes
 
 
 def default_model(azimuth_deg: float = 0.0, elevation_deg: float = 0.0) -> JointModel:
-    """The joint model of the 27 thesis atmospheres at one AOA (built once per AOA, a few seconds)."""
-    key = (float(azimuth_deg), float(elevation_deg))
-    if key not in _DEFAULT:
-        _DEFAULT[key] = JointModel(preset_tables(*key))
-    return _DEFAULT[key]
+    """The joint model of the 27 thesis atmospheres at one AOA (deg), built once (about a second)
+    and kept among the MODELS_KEPT most recently used."""
+    return _model_at(float(azimuth_deg), float(elevation_deg))
+
+
+@lru_cache(maxsize=MODELS_KEPT)
+def _model_at(azimuth_deg: float, elevation_deg: float) -> JointModel:
+    return JointModel(preset_tables(azimuth_deg, elevation_deg))

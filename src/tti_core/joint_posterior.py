@@ -160,7 +160,7 @@ def _local_lattices(model: JointModel, mode: str, counts, atm, centre, cov, inte
     conditional sd / RESOLVE[1] (cells of one area, a regular ln T lattice, few points for a
     strongly correlated peak). The points within Mahalanobis radius HALF_WIDTH_SD + 1 (inside
     the prior box) are scored exactly; a lattice whose outer shell (radius above HALF_WIDTH_SD)
-    still carries mass is widened twofold and only it is rescored."""
+    still carries mass is widened twofold, and only the points it adds are scored."""
     sd_x = np.sqrt(cov[:, 0, 0])
     slope = cov[:, 0, 1] / cov[:, 0, 0]  # conditional mean of ln v per unit ln T
     sd_y_given_x = np.sqrt(np.maximum(cov[:, 1, 1] - cov[:, 0, 1] * slope, 1e-300))

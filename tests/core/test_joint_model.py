@@ -63,3 +63,21 @@ def test_bad_model_settings_are_refused():
         JointModel(tables, range_bounds_m=(4500.0, 100.0))
     with pytest.raises(ValueError, match="n_bins"):
         JointModel(tables, n_bins=1)
+
+
+def test_default_model_keeps_the_most_recently_used_models_only(monkeypatch):
+    """One model an AOA, whatever the argument types, and at most MODELS_KEPT of them: the least
+    recently used is dropped (a long-running node meets many AOAs; a model is about 55 MB)."""
+    from tti_core import joint_model
+    monkeypatch.setattr(joint_model, "preset_tables", lambda az, el: (az, el))
+    monkeypatch.setattr(joint_model, "JointModel", lambda tables: {"tables": tables})
+    joint_model._model_at.cache_clear()
+    try:
+        first = joint_model.default_model(30, -10)
+        assert joint_model.default_model(30.0, -10.0) is first and first["tables"] == (30.0, -10.0)
+        for k in range(joint_model.MODELS_KEPT):
+            joint_model.default_model(0.0, float(k))
+        assert joint_model._model_at.cache_info().currsize == joint_model.MODELS_KEPT
+        assert joint_model.default_model(30.0, -10.0) is not first  # dropped, built again
+    finally:
+        joint_model._model_at.cache_clear()  # the fakes must not outlive the test
