@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2980000000
+    nanoseconds: 2990000000
   files:
   - duration:
-      nanoseconds: 2980000000
+      nanoseconds: 2990000000
     message_count: 1062
     path: full_image.mcap
     starting_time:
-      nanoseconds_since_epoch: 1000020000000
+      nanoseconds_since_epoch: 1000010000000
   message_count: 1062
   relative_file_paths:
   - full_image.mcap
   ros_distro: jazzy
   starting_time:
-    nanoseconds_since_epoch: 1000020000000
+    nanoseconds_since_epoch: 1000010000000
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 11

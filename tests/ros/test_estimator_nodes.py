@@ -140,37 +140,81 @@ def both_streams(n_bins=24, seed=4, intensity=50.0, v=500.0, range_end=1200.0):
     return msgs, rings, window
 
 
-def test_fusion_node_equals_the_library_and_tracker_follows():
-    from tti_core.joint import estimate_joint
-    from tti_core.joint_model import default_model
+def run_fusion(msgs, track=False, **params):
+    """A fusion node (and a tracker, if track) fed msgs in order until its 5 windows' estimates are
+    out: (estimates by family and stamp, the fusion node's diagnostics counters and values)."""
     from tti_estimator.fusion import FusionNode
     from tti_estimator.tracker import TrackerNode
-    msgs, rings, window = both_streams()
     with ros_context() as ctx:
         probe = rclpy.create_node("probe", context=ctx)
-        fusion, tracker = make_node(FusionNode, ctx), make_node(TrackerNode, ctx, publish_on_frames=True)
+        fusion = make_node(FusionNode, ctx, **params)
+        nodes = [probe, fusion] + ([make_node(TrackerNode, ctx, publish_on_frames=True)] if track else [])
         got = {"fusion": {}, "track": {}}
         for fam in got:
             probe.create_subscription(TtiEstimate, f"/tti/{fam}/estimate",
                                       lambda m, f=fam: got[f].__setitem__(stamp_to_ns(m.header.stamp), m), 1000)
         pubs = {t: probe.create_publisher(RingSums, t, 1000) for t in ("/uv/window", "/uv/rings")}
-        nodes = [probe, fusion, tracker]
         assert spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values())
-                          and probe.count_publishers("/tti/track/estimate"), nodes)
+                          and (not track or probe.count_publishers("/tti/track/estimate")), nodes)
         queue = list(msgs)
         probe.create_timer(0.0, lambda: pubs[queue[0][0]].publish(queue.pop(0)[1]) if queue else None)
         assert spin_until(lambda: len(got["fusion"]) == 5 and not queue, nodes, timeout_s=60)
-        spin_until(lambda: len(got["track"]) >= 240, nodes, timeout_s=10)
-        close([tracker, fusion, probe])
-    model = default_model()
-    for i, (stamp, est) in enumerate(sorted(got["fusion"].items())):
+        if track:
+            spin_until(lambda: len(got["track"]) >= 240, nodes, timeout_s=10)
+        diag = dict(fusion.diag.counters), dict(fusion.diag.values)
+        close(nodes[::-1])
+    return got, *diag
+
+
+def assert_equals_the_library(got, rings, window, model):
+    """Each of the 5 windows' estimates is the library's on the same window with this model."""
+    from tti_core.joint import estimate_joint
+    assert len(got) == 5
+    for i, (stamp, est) in enumerate(sorted(got.items())):
         lib = estimate_joint(rings[i:i + 20], window[10 * i:10 * i + 200], model)
         assert stamp == T0_NS + (200 + 10 * i) * 10**7
         assert (est.status, est.tti_s) == (lib.status, lib.tti_s)
+
+
+def test_fusion_node_equals_the_library_and_tracker_follows():
+    from tti_core.joint_model import default_model
+    msgs, rings, window = both_streams()
+    got, _, values = run_fusion(msgs, track=True)
+    assert_equals_the_library(got["fusion"], rings, window, default_model())
+    assert values["model_aoa_deg"] == "0, 0"
     track = [m for _, m in sorted(got["track"].items())]
     assert len(track) >= 240 and not track[0].valid and track[-1].valid  # no track before the first window
     last_fusion = got["fusion"][max(got["fusion"])]
     assert abs(track[-1].tti_s - last_fusion.tti_s) < 0.2  # the track follows its input
+
+
+def at_aoa(msgs, azimuth_deg, elevation_deg):
+    """Set the AOA of the ring bins among msgs; those ring bins' messages."""
+    ring_msgs = [m for topic, m in msgs if topic == "/uv/rings"]
+    for m in ring_msgs:
+        m.aoa_azimuth_rad, m.aoa_elevation_rad = np.radians(azimuth_deg), np.radians(elevation_deg)
+    return ring_msgs
+
+
+@pytest.mark.parametrize("grid_deg, cell", [(2.0, (26.0, -16.0)), (0.0, (0.0, 0.0))])
+def test_fusion_estimates_with_the_model_of_the_aoa_cell_and_reports_a_bad_aoa(grid_deg, cell):
+    """Ring bins at AOA (25.3, -15.2) deg, one of them with a NaN azimuth: every window is
+    estimated with the model of the grid cell the AOA is in (boresight on grid 0), and the bad
+    AOA is counted (the bin's sums still used)."""
+    import math
+
+    from tti_core.joint import estimate_joint
+    from tti_core.joint_model import default_model
+    msgs, rings, window = both_streams()
+    ring_msgs = at_aoa(msgs, 25.3, -15.2)
+    ring_msgs[21].aoa_azimuth_rad = math.nan
+    got, counters, values = run_fusion(msgs, aoa_grid_deg=grid_deg)
+    assert counters.get("bad_aoa") == 1 and values["model_aoa_deg"] == f"{cell[0]:g}, {cell[1]:g}"
+    assert_equals_the_library(got["fusion"], rings, window, default_model(*cell))
+    if grid_deg:  # the model matters: the boresight model's estimates differ
+        boresight = [estimate_joint(rings[i:i + 20], window[10 * i:10 * i + 200], default_model()).tti_s
+                     for i in range(5)]
+        assert all(b != e.tti_s for b, (_, e) in zip(boresight, sorted(got["fusion"].items())))
 
 
 LAST_WINDOW_NS = T0_NS + (200 + 10 * 4) * 10**7  # the stamp of both_streams()'s fifth and last window
@@ -206,13 +250,15 @@ def run_fusion_continuous(msgs, before_streaming=lambda fusion: None, **params):
 def test_fusion_continuous_estimates_the_newest_window_whenever_it_is_free():
     """method joint/continuous: the worker takes the first window, the ones that arrive while it
     is busy supersede each other, the newest is estimated next; each estimate equals the library's
-    on its window, and every window is either estimated or counted as superseded."""
+    on its window with the model of its AOA cell, and every window is either estimated or counted
+    as superseded."""
     from tti_core.joint_continuous import METHOD, continuous_model, estimate_joint_continuous
     msgs, rings, window = both_streams()
+    at_aoa(msgs, 25.3, -15.2)
     got, counters, _ = run_fusion_continuous(msgs, preset_prior_mass=0.3)
     superseded = counters.get("windows_superseded", 0)
     assert superseded >= 1 and len(got) + superseded == 5
-    model = continuous_model()
+    model = continuous_model(26.0, -16.0)
     for stamp, est in got.items():
         i = (stamp - T0_NS) // 10**7 // 10 - 20
         lib = estimate_joint_continuous(rings[i:i + 20], window[10 * i:10 * i + 200], model, 0.3)

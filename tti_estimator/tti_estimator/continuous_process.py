@@ -3,8 +3,9 @@
 joint/continuous takes about 1 s a window, most of it Python around small numpy calls. On a
 thread of the node's process it would hold the GIL for most of that second and starve the
 executor (measured: the real-time demo's joint/poisson published 26 of its 63 windows with such
-a thread beside it). One spawned process (a second core) builds the continuous model once and
-estimates the windows it is sent.
+a thread beside it). One spawned process (a second core) estimates the windows it is sent, with
+the continuous model of each window's AOA cell (built on first use: about 1.3 s, the boresight
+one while the process starts; joint_continuous keeps the 8 most recently used).
 """
 from __future__ import annotations
 
@@ -18,19 +19,15 @@ from tti_core import joint_continuous
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # the node's to handle
 PARENT_POLL_S = 1.0  # how often the process checks that the node that started it is alive
 
-_MODEL: joint_continuous.ContinuousModel | None = None
-
-
 def start() -> None:
     """The process's initializer: it ignores STOP_SIGNALS (a Ctrl-C reaches the whole process
     group; the node ends this process through the pool), ends itself if the node dies without
-    that (SIGKILL), and builds the model (about a second). A Ctrl-C in the half second before
-    this runs ends the process with a traceback, and the node goes on to stop as asked."""
-    global _MODEL
+    that (SIGKILL), and builds the boresight model (about a second). A Ctrl-C in the half second
+    before this runs ends the process with a traceback, and the node goes on to stop as asked."""
     for sig in STOP_SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
-    _MODEL = joint_continuous.continuous_model()
+    joint_continuous.continuous_model()
 
 
 def _exit_with_parent(parent_pid: int) -> None:
@@ -41,9 +38,13 @@ def _exit_with_parent(parent_pid: int) -> None:
 
 def ready() -> bool:
     """A no-op task: sending it starts the process (and its initializer) ahead of the first window."""
-    return _MODEL is not None
+    return True
 
 
-def estimate(rings, window, preset_prior_mass: float):
-    """joint/continuous on one window (rings and window frames, either may be None)."""
-    return joint_continuous.estimate_joint_continuous(rings, window, _MODEL, preset_prior_mass)
+def estimate(rings, window, preset_prior_mass: float, azimuth_deg: float = 0.0, elevation_deg: float = 0.0):
+    """joint/continuous on one window (rings and window frames, either may be None) with the model
+    of the AOA (deg); its compute time is the process's CPU time, as the nodes report theirs."""
+    model = joint_continuous.continuous_model(azimuth_deg, elevation_deg)
+    start = time.process_time()
+    est = joint_continuous.estimate_joint_continuous(rings, window, model, preset_prior_mass)
+    return est.with_compute_time(time.process_time() - start)

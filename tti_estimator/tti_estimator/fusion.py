@@ -15,11 +15,18 @@ arrives while it is busy replaces the one waiting, and is counted in /diagnostic
 after it; the executor's thread publishes them (a guard condition), so every ROS call stays on
 one thread.
 
+The joint model depends on the source's AOA (where its image sits on the sensor): the node
+keeps one per cell of an AOA grid (aoa_grid_deg, 2 deg; 0: boresight whatever the AOA), follows
+the AOA the ring bins report (a cell changes when the AOA strays 0.75 of a step from its
+centre), and builds a new cell's model on a thread as soon as its first ring bin arrives
+(aoa_models). joint/continuous builds its own in the worker.
+
     ros2 run tti_estimator fusion
     ros2 run tti_estimator fusion --ros-args -p method:=joint/continuous
 """
 from __future__ import annotations
 
+import math
 import multiprocessing
 import time
 from collections import deque
@@ -39,6 +46,7 @@ from tti_ros.diagnostics import ERROR, Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
 from tti_estimator import continuous_process
+from tti_estimator.aoa_models import AoaCell, ModelCache
 from tti_estimator.window_node import publish_estimate
 
 METHODS = (joint.METHOD, joint_continuous.METHOD)
@@ -48,6 +56,8 @@ PARAMS = [
     Param("preset_prior_mass", joint_continuous.PRESET_PRIOR_MASS,
           "joint/continuous: prior probability that the atmosphere is one of the 27 presets, in (0, 1)",
           check=lambda v: check_range("preset_prior_mass", v, 0.0, 1.0, low_inclusive=False, high_inclusive=False)),
+    Param("aoa_grid_deg", 2.0, "AOA grid the joint models are built on (0: the boresight model whatever the AOA)",
+          "deg", low=0.0, high=45.0),
     Param("lag_frames", 50, "frames the window stream may lag a ring bin before the rings go alone", "frames",
           low=1, high=10000),
     Param("qos_reliability", "reliable", "reliability of the input subscriptions", choices=tuple(qos.RELIABILITY)),
@@ -61,16 +71,20 @@ class FusionNode(Node):
         super().__init__("fusion", **node_kwargs)
         self.p = declare_parameters(self, PARAMS)
         self.diag = Diagnostics(self)
-        self.model = default_model()
+        self.aoa = AoaCell(self.p.aoa_grid_deg)
         self.worker = ContinuousWorker(self) if self.p.method == joint_continuous.METHOD else None
-        self.pair = StreamPair(self.model.n_bins, lag_frames=self.p.lag_frames)
+        self.models = ModelCache(_joint_model) if self.worker is None else None
+        if self.models is not None:
+            self.models.prepare(self.aoa.cell)
+        self.pair = StreamPair(lag_frames=self.p.lag_frames)  # the joint models' 20 bins of 10 frames
         self.est_pub = self.create_publisher(TtiEstimate, "/tti/fusion/estimate", qos.profile("estimates"))
         self.conf_pub = self.create_publisher(TtiConfidence, "/tti/fusion/confidence", qos.profile("estimates"))
         sums_qos = qos.profile("sums", self.p.qos_reliability)
         self.create_subscription(RingSums, "/uv/rings", lambda m: self._on(m, 3), sums_qos)
         self.create_subscription(RingSums, "/uv/window", lambda m: self._on(m, 1), sums_qos)
         self.get_logger().info(f"/uv/rings + /uv/window -> {self.est_pub.topic_name} ({self.p.method}), "
-                               f"{self.model.n_bins} bins per window")
+                               f"{self.pair.n_bins} bins per window, models on an AOA grid of "
+                               f"{self.p.aoa_grid_deg:g} deg")
 
     def _on(self, msg: RingSums, n_rings: int) -> None:
         try:
@@ -82,26 +96,49 @@ class FusionNode(Node):
             return  # no source: the stream's own window resets on the gap this leaves
         duration_ns = int(round(item.integration_time_s * 1e9))
         if n_rings == 3:
+            self._follow_aoa(item.azimuth_rad, item.elevation_rad)
             due = self.pair.add_bin(item.first_frame_index, item.last_frame_index, item.stamp_ns, duration_ns, item.sums)
         else:
             due = self.pair.add_frame(item.last_frame_index, item.stamp_ns, duration_ns, int(item.sums[0]))
         for window in due:
             if self.worker is not None:
-                self.worker.submit(window)
+                self.worker.submit(window, self.aoa.cell)
             else:
                 start = time.process_time()
-                est = joint.estimate_joint(window.rings, window.window, self.model)
+                est = joint.estimate_joint(window.rings, window.window, self.models.get(self.aoa.cell))
                 self.publish(window, est.with_compute_time(time.process_time() - start))
+
+    def _follow_aoa(self, azimuth_rad: float, elevation_rad: float) -> None:
+        """Move to the ring bin's AOA cell, and start building its model if it is new."""
+        try:
+            moved = self.aoa.observe(math.degrees(azimuth_rad), math.degrees(elevation_rad))
+        except ValueError as err:
+            self.diag.problem("bad_aoa", f"a ring bin's {err}: the model stays at the AOA cell {self.aoa.cell} deg")
+            return
+        if moved:
+            self.get_logger().info(f"AOA cell now ({self.aoa.cell[0]:g}, {self.aoa.cell[1]:g}) deg")
+            if self.models is not None:
+                self.models.prepare(self.aoa.cell)
+        self.diag.values["model_aoa_deg"] = f"{self.aoa.cell[0]:g}, {self.aoa.cell[1]:g}"
 
     def publish(self, window: JointWindow, est) -> None:
         """Publish one window's estimate, stamped at the window's end."""
-        n = self.model.n_bins if window.rings is not None else len(window.window)
+        n = self.pair.n_bins if window.rings is not None else len(window.window)
         publish_estimate(self, est, window.stamp_ns, window.start_ns, n)
 
     def destroy_node(self) -> None:
         if self.worker is not None:
             self.worker.stop()
+        if self.models is not None:
+            self.models.shutdown()
         super().destroy_node()
+
+
+def _joint_model(azimuth_deg: float, elevation_deg: float):
+    """The joint/poisson model of an AOA, its coarse lattice built too (a window's first use)."""
+    model = default_model(azimuth_deg, elevation_deg)
+    model.coarse("joint")
+    return model
 
 
 class ContinuousWorker:
@@ -112,7 +149,7 @@ class ContinuousWorker:
 
     def __init__(self, node: FusionNode):
         self.node = node
-        self._waiting: JointWindow | None = None
+        self._waiting: tuple[JointWindow, tuple[float, float]] | None = None
         self._busy = False
         self._done: deque = deque()  # (window, future) finished in the pool's thread
         self._guard = node.create_guard_condition(self._on_done)
@@ -125,14 +162,15 @@ class ContinuousWorker:
         pool.submit(continuous_process.ready)  # starts it now: the model is built while the first window fills
         return pool
 
-    def submit(self, window: JointWindow) -> None:
-        """Send the window if the worker is free, else let it wait (replacing any window waiting)."""
+    def submit(self, window: JointWindow, aoa_cell: tuple[float, float]) -> None:
+        """Send the window (with the AOA cell of its model) if the worker is free, else let it wait
+        (replacing any window waiting)."""
         if self._busy:
             if self._waiting is not None:
                 self.node.diag.counters["windows_superseded"] += 1
-            self._waiting = window
+            self._waiting = (window, aoa_cell)
             return
-        args = (continuous_process.estimate, window.rings, window.window, self.node.p.preset_prior_mass)
+        args = (continuous_process.estimate, window.rings, window.window, self.node.p.preset_prior_mass, *aoa_cell)
         try:
             future = self._pool.submit(*args)
         except BrokenProcessPool as error:  # the worker died while idle: report it, start another
@@ -146,8 +184,8 @@ class ContinuousWorker:
         self._publish_done()
         self._busy = False
         if self._waiting is not None:
-            window, self._waiting = self._waiting, None
-            self.submit(window)
+            waiting, self._waiting = self._waiting, None
+            self.submit(*waiting)
 
     def _publish_done(self) -> None:
         while self._done:
