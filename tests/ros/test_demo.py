@@ -16,9 +16,11 @@ pytestmark = pytest.mark.ros
 N_WINDOWS = 63  # the default engagement (871 frames): one estimate a ring bin once 20 are held
 
 
-#: Real time is slow-marked: its nodes share one executor at the frames' own pace, and a stall of
-#: more than the 1.5 s drain (it happened in a fresh-clone suite: 17 of 63) leaves the last
-#: windows unestimated when the engagement ends. --fast waits for the nodes: nothing can drop.
+#: Real time is slow-marked: its nodes share one executor at the frames' own pace. In one
+#: fresh-clone suite a stall left the last windows unestimated when the engagement ended (17 of
+#: 63): the run then ended 1.5 s after the simulator. It now ends once every estimator has caught
+#: up with the truth (demo.Monitor.finished); frames can still drop if the ring node falls more
+#: than its queue (3 s of frames) behind. --fast waits for the nodes: nothing can drop.
 @pytest.mark.parametrize("speed", [["--fast"], pytest.param([], marks=pytest.mark.slow)], ids=["fast", "real_time"])
 def test_demo_writes_every_estimate_with_its_truth(tmp_path, speed):
     out = tmp_path / "demo"

@@ -30,6 +30,11 @@ LABELS = {"param_match": "PM poisson", "param_match_thesis": "PM thesis", "curve
           "curve_fit_thesis": "CF thesis", "fusion": "joint", "fusion_continuous": "joint cont",
           "track": "track"}
 PRINT_EVERY_S = 0.5
+#: The run ends once every estimator's latest estimate is this close to the latest truth (one
+#: ring bin: the engagement may end inside a bin) ...
+CAUGHT_UP_S = 0.1 + 1e-6
+#: ... or this long (wall time) after the last truth arrived, if some estimator never catches up.
+GIVE_UP_S = 20.0
 
 
 @dataclass
@@ -52,7 +57,10 @@ class Monitor(Node):
     """Collect truth and estimates; print a table row every PRINT_EVERY_S of engagement time.
 
     A row at stamp S shows each estimator's latest estimate carried to S: an estimate of TTI
-    at its own stamp t predicts tti - (S - t) at S, so rows compare like with like.
+    at its own stamp t predicts tti - (S - t) at S, so rows compare like with like. The monitor
+    is `finished` (the run may end) once every estimator has caught up with the truth: on a
+    loaded machine the nodes can fall seconds behind the simulator, whose end alone would leave
+    their last windows unestimated.
     """
 
     def __init__(self, families: list[str]):
@@ -63,6 +71,8 @@ class Monitor(Node):
         self.latest: dict[str, Row] = {}
         self._pending: dict[tuple[str, int], TtiEstimate] = {}
         self._t0 = None
+        self._last_truth_ns = None
+        self._last_truth_wall_s = math.inf
         self._next_print = PRINT_EVERY_S
         self.create_subscription(EngagementTruth, "/tti/truth", self._on_truth, qos.profile("truth"))
         for family in families:
@@ -78,6 +88,18 @@ class Monitor(Node):
         self.truth[stamp] = msg.tti_s
         if self._t0 is None:
             self._t0 = stamp
+        self._last_truth_ns = max(stamp, self._last_truth_ns or stamp)
+        self._last_truth_wall_s = time.monotonic()
+
+    @property
+    def finished(self) -> bool:
+        """Every estimator's latest estimate is within CAUGHT_UP_S of the latest truth, or the
+        truth stopped GIVE_UP_S ago."""
+        if self._last_truth_ns is None:
+            return False
+        behind = self._last_truth_ns * 1e-9 - CAUGHT_UP_S
+        return (all(f in self.latest and self.latest[f].stamp_s >= behind for f in self.families)
+                or time.monotonic() - self._last_truth_wall_s > GIVE_UP_S)
 
     def _on_estimate(self, family: str, msg: TtiEstimate) -> None:
         self._pending[(family, stamp_to_ns(msg.header.stamp))] = msg

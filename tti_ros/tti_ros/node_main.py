@@ -32,16 +32,19 @@ SHUTDOWN_DRAIN_S = 0.3
 
 def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: float = 0.0) -> None:
     """Spin the nodes in one executor until stop is set, rclpy shuts down, or all finishing nodes
-    have finished and drain_s more seconds have passed (for messages still on their way)."""
+    have been finished for drain_s seconds (for messages still on their way; a node that is
+    unfinished again, such as a monitor that sees new work, restarts the drain)."""
     executor = SingleThreadedExecutor()
     for node in nodes:
         executor.add_node(node)
     finishing = [n for n in nodes if hasattr(n, "finished")]
     drain_until = None
     while rclpy.ok() and not stop.is_set():
-        if drain_until is None and finishing and all(n.finished for n in finishing):
+        if not (finishing and all(n.finished for n in finishing)):
+            drain_until = None
+        elif drain_until is None:
             drain_until = time.monotonic() + drain_s
-        if drain_until is not None and time.monotonic() >= drain_until:
+        elif time.monotonic() >= drain_until:
             break
         executor.spin_once(timeout_sec=0.05 if drain_until else 0.1)
     # take what already arrived (a recorder writes messages acknowledged before the signal)
