@@ -3,8 +3,9 @@
 Usage: python bench/fusion_aoa_probe.py [--draws N]
 On the off-grid setting X6 (ATM 5, a preset, at AOA 30, -10 deg) at 150 and 500 mW/sr, N draws
 of each case (the campaign's: runner.case_draws), joint/poisson with the model built at the
-true AOA, at offsets of 0.25 to 2.5 deg on both axes, and at boresight (what the fusion node
-uses today). Prints the relative rms, the 90 % coverage and the ZMS of each.
+true AOA, at offsets of 0.25 to 2.5 deg on both axes, and at boresight (the fusion node with
+aoa_grid_deg 0). Prints the relative rms, the 90 % coverage and the ZMS of each, and how long
+each model took to build with its coarse lattice (the fusion node builds one per new AOA cell).
 """
 import os
 
@@ -12,6 +13,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
+import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -31,10 +33,14 @@ def main(argv=None) -> int:
     models = {f"+{o:g} deg": lambda c, o=o: default_model(c.azimuth_deg + o, c.elevation_deg + o) for o in OFFSETS_DEG}
     models["boresight"] = lambda c: default_model()
     rows = {name: [] for name in models}
+    build_s = {}
     for case in cases:
         d = case_draws(case, case_means(case), a.draws)
         for name, model_of in models.items():
+            start = time.perf_counter()
             model = model_of(case)
+            model.coarse("joint")
+            build_s.setdefault(name, time.perf_counter() - start)  # the first case builds it
             for k in range(a.draws):
                 e = estimate_joint(d.rings[k], d.window[k], model)
                 rows[name].append(((e.tti_s - case.tti_s) / case.tti_s,
@@ -45,6 +51,8 @@ def main(argv=None) -> int:
         err, covered, z = np.array(r, dtype=float).T
         print(f"model at {name:>10}: relative rms {np.sqrt(np.mean(err**2)):.4f}, coverage {covered.mean():.3f}, "
               f"ZMS {np.mean(z**2):.2f}")
+    print("model builds (s, in order; the first in a process loads the kernels): "
+          + ", ".join(f"{name.strip()} {s:.2f}" for name, s in build_s.items()))
     return 0
 
 
