@@ -217,7 +217,7 @@ class JointModel:
         return self._coarse[mode]
 
 
-MODELS_KEPT = 8  # default_model's cache: about 55 MB a model, the least recently used goes
+MODELS_KEPT = 8  # default_model's cache: about 18 MB a model with its coarse lattice, the least recently used goes
 
 
 def default_model(azimuth_deg: float = 0.0, elevation_deg: float = 0.0) -> JointModel:

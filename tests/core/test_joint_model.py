@@ -67,7 +67,7 @@ def test_bad_model_settings_are_refused():
 
 def test_default_model_keeps_the_most_recently_used_models_only(monkeypatch):
     """One model an AOA, whatever the argument types, and at most MODELS_KEPT of them: the least
-    recently used is dropped (a long-running node meets many AOAs; a model is about 55 MB)."""
+    recently used is dropped (a long-running node meets many AOAs; a model is about 18 MB)."""
     from tti_core import joint_model
     monkeypatch.setattr(joint_model, "preset_tables", lambda az, el: (az, el))
     monkeypatch.setattr(joint_model, "JointModel", lambda tables: {"tables": tables})

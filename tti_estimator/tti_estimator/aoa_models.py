@@ -16,7 +16,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Callable, Hashable
 
 HYSTERESIS_STEPS = 0.75  # how far (in grid steps, on either axis) the AOA may stray from its cell's centre
-MODELS_KEPT = 4  # models a node holds (a joint model is about 55 MB); the least recently used goes
+MODELS_KEPT = 4  # models a node holds (a joint model is about 18 MB); the least recently used goes
 
 
 def wrap_deg(angle_deg: float) -> float:

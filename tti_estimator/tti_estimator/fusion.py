@@ -36,7 +36,7 @@ from concurrent.futures.process import BrokenProcessPool
 from rclpy.node import Node
 
 from tti_core import joint, joint_continuous
-from tti_core.joint_model import default_model
+from tti_core.joint_model import JointModel, preset_tables
 from tti_core.stream_pair import JointWindow, StreamPair
 from tti_core.validation import check_range
 from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate
@@ -134,9 +134,10 @@ class FusionNode(Node):
         super().destroy_node()
 
 
-def _joint_model(azimuth_deg: float, elevation_deg: float):
-    """The joint/poisson model of an AOA, its coarse lattice built too (a window's first use)."""
-    model = default_model(azimuth_deg, elevation_deg)
+def _joint_model(azimuth_deg: float, elevation_deg: float) -> JointModel:
+    """The joint/poisson model of an AOA, its coarse lattice built too (a window's first use).
+    Not joint_model.default_model: its cache would keep 8 models alive, the node's own 4."""
+    model = JointModel(preset_tables(azimuth_deg, elevation_deg))
     model.coarse("joint")
     return model
 
