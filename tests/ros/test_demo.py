@@ -36,3 +36,12 @@ def test_demo_writes_every_estimate_with_its_truth(tmp_path, speed):
     joint = [r for r in rows if r["family"] == "fusion"]
     rms = math.sqrt(sum((float(r["tti_s"]) - float(r["true_tti_s"])) ** 2 for r in joint) / len(joint))
     assert rms < 0.5  # measured 0.16 s
+
+
+def test_the_plot_band_breaks_where_no_valid_estimate_is():
+    """A lost stretch of windows (frames dropped on a loaded machine) or a run of invalid
+    estimates is a gap in the plot, not a band drawn across it."""
+    from tti_bringup.demo import BAND_GAP_S, runs
+    t = [0.0, 0.1, 0.2, 2.0, 2.1, 5.0]
+    assert runs(t, BAND_GAP_S) == [(0, 3), (3, 5), (5, 6)]
+    assert runs([1.0], BAND_GAP_S) == [(0, 1)]

@@ -30,6 +30,8 @@ LABELS = {"param_match": "PM poisson", "param_match_thesis": "PM thesis", "curve
           "curve_fit_thesis": "CF thesis", "fusion": "joint", "fusion_continuous": "joint cont",
           "track": "track"}
 PRINT_EVERY_S = 0.5
+#: The plot's interval band breaks where valid estimates are further apart than this (1.5 ring bins).
+BAND_GAP_S = 0.15
 #: The run ends once every estimator's latest estimate is this close to the latest truth (one
 #: ring bin: the engagement may end inside a bin) ...
 CAUGHT_UP_S = 0.1 + 1e-6
@@ -176,6 +178,12 @@ def write_csv(rows: list[Row], path: str) -> None:
             writer.writerow([getattr(r, k) for k in Row.__dataclass_fields__])
 
 
+def runs(t: list[float], gap_s: float) -> list[tuple[int, int]]:
+    """[start, end) index ranges of t (increasing) whose neighbours are at most gap_s apart."""
+    breaks = [k for k in range(1, len(t)) if t[k] - t[k - 1] > gap_s]
+    return list(zip([0] + breaks, breaks + [len(t)]))
+
+
 def plot(rows: list[Row], families: list[str], path: str, title: str) -> None:
     """One panel per estimator: its estimates (points) and intervals (band) against the true TTI."""
     import matplotlib
@@ -195,7 +203,12 @@ def plot(rows: list[Row], families: list[str], path: str, title: str) -> None:
             t = [r.stamp_s - t0 for r in mine]
             lower = [r.lower_s if math.isfinite(r.lower_s) else r.tti_s for r in mine]
             upper = [min(r.upper_s, top) if math.isfinite(r.lower_s) else r.tti_s for r in mine]
-            ax.fill_between(t, lower, upper, color="C0", alpha=0.25, lw=0, label="90 % interval")
+            for k, (a, b) in enumerate(runs(t, BAND_GAP_S)):  # no band across a gap with no valid estimate
+                label = "90 % interval" if k == 0 else None
+                if b - a > 1:
+                    ax.fill_between(t[a:b], lower[a:b], upper[a:b], color="C0", alpha=0.25, lw=0, label=label)
+                else:
+                    ax.vlines(t[a], lower[a], upper[a], color="C0", alpha=0.4, lw=2, label=label)
             ax.plot(t, [min(r.tti_s, top) for r in mine], ".", color="C3", ms=3, label="estimate")
         ax.set_title(f"{LABELS[family]} ({len(mine)} valid)", fontsize=9)
         ax.grid(alpha=0.3)
