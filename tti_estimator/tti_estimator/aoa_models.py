@@ -5,8 +5,8 @@ footprint), so a model built at boresight misstates an off-boresight window's un
 (`python bench/fusion_aoa_probe.py`, X6 at AOA 30, -10 deg: ZMS 3.25 with the boresight model,
 0.89 with the model of the true AOA, and 0.89 still with one built 2.5 deg off on both axes).
 So the node keeps models on a grid of AOA cells (AoaCell) and builds each on a thread as soon
-as a ring bin reports a new cell (ModelCache): a build takes about 0.35 s (1.1 s for the first
-in a process), and the first window of a source needs 2 s of ring bins.
+as a ring bin reports a new cell (ModelCache): a build takes 0.35 to 0.55 s (0.8 s for the
+first in a process; bench/fusion_aoa_probe.py), and a source's first window needs 2 s of bins.
 """
 from __future__ import annotations
 
