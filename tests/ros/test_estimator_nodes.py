@@ -140,9 +140,12 @@ def both_streams(n_bins=24, seed=4, intensity=50.0, v=500.0, range_end=1200.0):
     return msgs, rings, window
 
 
-def run_fusion(msgs, track=False, **params):
-    """A fusion node (and a tracker, if track) fed msgs in order until its 5 windows' estimates are
-    out: (estimates by family and stamp, the fusion node's diagnostics counters and values)."""
+def run_fusion(msgs, track=False, until=lambda got: len(got) == 5, before_streaming=lambda fusion: None,
+               at_end=lambda fusion: None, **params):
+    """A fusion node (and a tracker, if track) fed msgs in order, as fast as the executor takes
+    them, until until(fusion estimates by stamp) (default: the 5 windows' estimates are out):
+    (estimates by family and stamp, the fusion node's diagnostics counters and values,
+    at_end(node)). before_streaming(node) runs once the topics match."""
     from tti_estimator.fusion import FusionNode
     from tti_estimator.tracker import TrackerNode
     with ros_context() as ctx:
@@ -156,14 +159,15 @@ def run_fusion(msgs, track=False, **params):
         pubs = {t: probe.create_publisher(RingSums, t, 1000) for t in ("/uv/window", "/uv/rings")}
         assert spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values())
                           and (not track or probe.count_publishers("/tti/track/estimate")), nodes)
+        before_streaming(fusion)
         queue = list(msgs)
         probe.create_timer(0.0, lambda: pubs[queue[0][0]].publish(queue.pop(0)[1]) if queue else None)
-        assert spin_until(lambda: len(got["fusion"]) == 5 and not queue, nodes, timeout_s=60)
+        assert spin_until(lambda: until(got["fusion"]) and not queue, nodes, timeout_s=120)
         if track:
             spin_until(lambda: len(got["track"]) >= 240, nodes, timeout_s=10)
-        diag = dict(fusion.diag.counters), dict(fusion.diag.values)
+        out = dict(fusion.diag.counters), dict(fusion.diag.values), at_end(fusion)
         close(nodes[::-1])
-    return got, *diag
+    return got, *out
 
 
 def assert_equals_the_library(got, rings, window, model):
@@ -179,7 +183,7 @@ def assert_equals_the_library(got, rings, window, model):
 def test_fusion_node_equals_the_library_and_tracker_follows():
     from tti_core.joint_model import default_model
     msgs, rings, window = both_streams()
-    got, _, values = run_fusion(msgs, track=True)
+    got, _, values, _ = run_fusion(msgs, track=True)
     assert_equals_the_library(got["fusion"], rings, window, default_model())
     assert values["model_aoa_deg"] == "0, 0"
     track = [m for _, m in sorted(got["track"].items())]
@@ -208,7 +212,7 @@ def test_fusion_estimates_with_the_model_of_the_aoa_cell_and_reports_a_bad_aoa(g
     msgs, rings, window = both_streams()
     ring_msgs = at_aoa(msgs, 25.3, -15.2)
     ring_msgs[21].aoa_azimuth_rad = math.nan
-    got, counters, values = run_fusion(msgs, aoa_grid_deg=grid_deg)
+    got, counters, values, _ = run_fusion(msgs, aoa_grid_deg=grid_deg)
     assert counters.get("bad_aoa") == 1 and values["model_aoa_deg"] == f"{cell[0]:g}, {cell[1]:g}"
     assert_equals_the_library(got["fusion"], rings, window, default_model(*cell))
     if grid_deg:  # the model matters: the boresight model's estimates differ
@@ -221,30 +225,15 @@ LAST_WINDOW_NS = T0_NS + (200 + 10 * 4) * 10**7  # the stamp of both_streams()'s
 
 
 def run_fusion_continuous(msgs, before_streaming=lambda fusion: None, **params):
-    """A fusion node with method joint/continuous fed msgs in order, as fast as the executor takes
-    them, until the last window's estimate is out: (estimates by stamp, its diagnostics counters,
-    the pid of its worker process at the end). before_streaming(node) runs once the topics match."""
+    """run_fusion with method joint/continuous, until the last window's estimate is out: (estimates
+    by stamp, the node's diagnostics counters, the pid of its worker process at the end)."""
     import os
 
     from tti_core.joint_continuous import METHOD
-    from tti_estimator.fusion import FusionNode
-    with ros_context() as ctx:
-        probe = rclpy.create_node("probe", context=ctx)
-        fusion = make_node(FusionNode, ctx, method=METHOD, **params)
-        got = {}
-        probe.create_subscription(TtiEstimate, "/tti/fusion/estimate",
-                                  lambda m: got.__setitem__(stamp_to_ns(m.header.stamp), m), 1000)
-        pubs = {t: probe.create_publisher(RingSums, t, 1000) for t in ("/uv/window", "/uv/rings")}
-        nodes = [probe, fusion]
-        assert spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), nodes)
-        before_streaming(fusion)
-        queue = list(msgs)
-        probe.create_timer(0.0, lambda: pubs[queue[0][0]].publish(queue.pop(0)[1]) if queue else None)
-        assert spin_until(lambda: LAST_WINDOW_NS in got, nodes, timeout_s=120)
-        counters = dict(fusion.diag.counters)
-        worker_pid = fusion.worker._pool.submit(os.getpid).result(timeout=60)
-        close([fusion, probe])
-    return got, counters, worker_pid
+    got, counters, _, worker_pid = run_fusion(
+        msgs, until=lambda got: LAST_WINDOW_NS in got, before_streaming=before_streaming,
+        at_end=lambda fusion: fusion.worker._pool.submit(os.getpid).result(timeout=60), method=METHOD, **params)
+    return got["fusion"], counters, worker_pid
 
 
 def test_fusion_continuous_estimates_the_newest_window_whenever_it_is_free():

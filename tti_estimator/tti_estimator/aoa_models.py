@@ -34,6 +34,11 @@ class AoaCell:
         self.grid_deg = float(grid_deg)
         self.cell = (0.0, 0.0)
 
+    @property
+    def label(self) -> str:
+        """The cell as 'azimuth, elevation' (deg), for logs and /diagnostics."""
+        return f"{self.cell[0]:g}, {self.cell[1]:g}"
+
     def observe(self, azimuth_deg: float, elevation_deg: float) -> bool:
         """Follow one reported AOA; whether the cell moved. ValueError for an AOA that is not finite
         or outside azimuth [-180, 180], elevation [-90, 90] deg (the cell then stays)."""
@@ -45,9 +50,9 @@ class AoaCell:
         if g == 0.0 or (abs(wrap_deg(azimuth_deg - self.cell[0])) <= HYSTERESIS_STEPS * g
                         and abs(elevation_deg - self.cell[1]) <= HYSTERESIS_STEPS * g):
             return False
-        nearest = (wrap_deg(g * math.floor(azimuth_deg / g + 0.5)), g * math.floor(elevation_deg / g + 0.5))
-        moved, self.cell = nearest != self.cell, nearest
-        return moved
+        # more than half a step from the centre on an axis: the nearest grid point is another cell
+        self.cell = (wrap_deg(g * math.floor(azimuth_deg / g + 0.5)), g * math.floor(elevation_deg / g + 0.5))
+        return True
 
 
 class ModelCache:

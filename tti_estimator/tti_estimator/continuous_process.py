@@ -19,6 +19,7 @@ from tti_core import joint_continuous
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # the node's to handle
 PARENT_POLL_S = 1.0  # how often the process checks that the node that started it is alive
 
+
 def start() -> None:
     """The process's initializer: it ignores STOP_SIGNALS (a Ctrl-C reaches the whole process
     group; the node ends this process through the pool), ends itself if the node dies without

@@ -72,6 +72,7 @@ class FusionNode(Node):
         self.p = declare_parameters(self, PARAMS)
         self.diag = Diagnostics(self)
         self.aoa = AoaCell(self.p.aoa_grid_deg)
+        self.diag.values["model_aoa_deg"] = self.aoa.label
         self.worker = ContinuousWorker(self) if self.p.method == joint_continuous.METHOD else None
         self.models = ModelCache(_joint_model) if self.worker is None else None
         if self.models is not None:
@@ -113,13 +114,13 @@ class FusionNode(Node):
         try:
             moved = self.aoa.observe(math.degrees(azimuth_rad), math.degrees(elevation_rad))
         except ValueError as err:
-            self.diag.problem("bad_aoa", f"a ring bin's {err}: the model stays at the AOA cell {self.aoa.cell} deg")
+            self.diag.problem("bad_aoa", f"a ring bin's {err}: the model stays at the AOA cell ({self.aoa.label}) deg")
             return
         if moved:
-            self.get_logger().info(f"AOA cell now ({self.aoa.cell[0]:g}, {self.aoa.cell[1]:g}) deg")
+            self.get_logger().info(f"AOA cell now ({self.aoa.label}) deg")
+            self.diag.values["model_aoa_deg"] = self.aoa.label
             if self.models is not None:
                 self.models.prepare(self.aoa.cell)
-        self.diag.values["model_aoa_deg"] = f"{self.aoa.cell[0]:g}, {self.aoa.cell[1]:g}"
 
     def publish(self, window: JointWindow, est) -> None:
         """Publish one window's estimate, stamped at the window's end."""
