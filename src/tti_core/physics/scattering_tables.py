@@ -249,6 +249,12 @@ class KernelLibrary:
             check_range("absorption_ratio", extreme, 0.0, float(self.absorption_nodes[-1]))
         return _unit_spline(tuple(self.absorption_nodes))(a)
 
+    def medium_flux(self, medium: int, absorption_ratio: float) -> np.ndarray:
+        """(tau, psi) flux per unit intensity of one of the kernel's media at one a (no f_R spline)."""
+        along_a = self.absorption_weights(absorption_ratio)[0]
+        nodes = self.log_transform[medium]
+        return np.exp(np.tensordot(along_a, nodes, axes=1)) * np.exp(-absorption_ratio * self.tau)[:, None]
+
     def dimensionless_flux(self, asymmetry: float, rayleigh_fraction, absorption_ratio) -> np.ndarray:
         """(n, tau, psi) flux per unit intensity for n pairs of (f_R, a) at one g."""
         f_r = np.atleast_1d(np.asarray(rayleigh_fraction, dtype=float))
