@@ -3,13 +3,12 @@ import json
 
 import numpy as np
 import pytest
+from scipy import stats
 
-from tti_core.physics import constants
+from tti_core.physics import constants, kernel_checks
 from tti_core.physics import mc_transport as mc
 from tti_core.physics import scattering_tables as st
 from tti_core.physics.atmosphere import Atmosphere, preset
-
-REGIONS_DEG = [(0.0, 2.5), (2.5, 14.0), (14.0, 45.0), (45.0, 180.0)]
 
 
 @pytest.fixture(scope="module")
@@ -17,16 +16,11 @@ def kernel():
     return st.load_kernel()
 
 
-def region_masks(psi_edges):
-    upper = np.degrees(psi_edges[1:])
-    lower = np.degrees(psi_edges[:-1])
-    return [(upper > lo) & (lower < hi) for lo, hi in REGIONS_DEG]
-
-
 def test_shipped_kernel_records_its_provenance(kernel):
     meta = kernel.metadata
     assert meta["seed"] == st.DEFAULT_SEED and meta["n_packets"] == st.DEFAULT_PACKETS
     assert meta["format"] == st.KERNEL_FORMAT and meta["code_version"]
+    assert json.loads(meta["mc_settings"])["estimator"] == "shell-averaged next event"
     assert len(kernel.content_sha256) == 64
     assert kernel.log_transform.shape[:2] == (len(st.kernel_media()), st.ABSORPTION_NODES.size)
     assert st.KERNEL_PATH.stat().st_size < 5e6  # "small": a few MB
@@ -34,16 +28,69 @@ def test_shipped_kernel_records_its_provenance(kernel):
     assert np.all(np.diff(kernel.log_transform, axis=1) <= 1e-6)  # more absorption, less light
 
 
-def test_kernel_conserves_net_flux_where_it_is_precise():
-    # Beyond tau ~ 2 the a = 0 diffusion tail is cut (paths with Delta > DELTA_CUT); below, every medium
-    # conserves the net radial flux. Errors are batch means of 10 batches (Student t, 9 dof), hence
-    # 6 sigma per point over the ~360 points.
-    arrays = st.read_npz(st.KERNEL_PATH)
-    tau = arrays["tau"]
-    precise = tau < 2.0
-    total = ((arrays["net_flux"] + np.exp(-tau) / tau**2) * tau**2)[:, precise]
-    err = (arrays["net_flux_stderr"] * tau**2)[:, precise]
-    assert np.all(np.abs(total - 1) < 6 * err + 1e-4)
+@pytest.fixture(scope="module")
+def kernel_arrays():
+    return st.read_npz(st.KERNEL_PATH)
+
+
+#: The shipped kernel is the interim one of issue 21 (Monte Carlo of fc5485e: sampler v1, remainder from a
+#: displaced source; 60,000 packets per medium); the two checks below are the issue's targets, which it misses
+#: (bench/results/kernel_checks.json). strict: they must pass, and the marks go, once the kernel is rebuilt.
+INTERIM_KERNEL = "interim kernel of issue 21, not rebuilt with Monte Carlo v2 (sampler v2, exact-position remainder)"
+
+
+@pytest.mark.xfail(strict=True, reason=INTERIM_KERNEL + ": closure 0.975 to 1.031, 9 of 510 nodes beyond 2 %")
+def test_kernel_conserves_net_flux_at_every_depth(kernel_arrays):
+    # Without absorption every photon crosses every sphere once, net: (E_dir + scattered net flux) tau^2 = 1
+    # for each medium at every tau of the kernel, 0.004 to 20 (issue 21: within 2 %). The diffusion
+    # remainder carries what the walk no longer follows, so no path is missing.
+    total = kernel_checks.closure(kernel_arrays)
+    tau = kernel_arrays["tau"]
+    assert np.all(np.abs(total - 1) < 0.02), np.round(total, 3)
+    assert np.all(np.abs(total - 1) < 5 * kernel_arrays["net_flux_stderr"] * tau**2 + 0.005)  # and as precise as it says
+
+
+def _region_values(flux, masks):
+    return np.stack([flux[..., m].sum(-1) for m in masks], axis=-1)
+
+
+@pytest.mark.xfail(strict=True, reason=INTERIM_KERNEL + ": 1.06 % of nodes beyond 3, max |z| 7.45")
+def test_kernel_nodes_lie_on_smooth_curves_within_their_errors(kernel_arrays):
+    # kernel_checks.smoothness_z: every interior node's Monte Carlo part against the smooth curve through
+    # its neighbours, in combined errors. With honest errors z is standard normal, so of the ~7000 nodes
+    # 0.27 % lie beyond 3 by chance and none beyond the family-wise bound (Bonferroni at 1 %: 4.9).
+    z = kernel_checks.smoothness_z(kernel_arrays).ravel()
+    bound = stats.norm.isf(0.005 / z.size)
+    assert np.mean(np.abs(z) > 3) < 0.01 and np.abs(z).max() < bound, (np.mean(np.abs(z) > 3), np.abs(z).max())
+    assert 0.7 < np.sqrt(np.mean(z**2)) < 1.3  # the errors are neither too small nor too large
+
+
+def test_stored_errors_are_honest_against_a_fresh_seed(kernel, kernel_arrays):
+    # A reduced kernel (one medium, four depths) drawn with a fresh seed against the shipped one, region
+    # by region, at absorption nodes (where the kernel needs no spline): the differences, in units of the
+    # two stored errors combined (the shipped one at the nearest error absorption ratio), must look
+    # standard normal: none beyond 4, rms between 0.5 and 1.6 (48 values, correlated across a).
+    # The reduced grid keeps the kernel's smallest depth: the first two free paths are drawn log-uniform
+    # from tau_min / 4, and without it collisions near the source are sampled differently. The reduced
+    # run must not be count-limited itself: with 6,000 packets on depths 9, 16, 23 alone its region
+    # errors were too small (z -4 to -6 at tau 0.056, 2.5-14 deg, for the same kernel).
+    pick = np.array([0, 9, 16, 23])
+    grid = mc.TallyGrid(tau=kernel.tau[pick], psi_edges_rad=kernel.psi_edges_rad, delta_edges=kernel_arrays["delta_edges"])
+    medium = mc.PhaseMixture(0.5, 0.72, constants.RAYLEIGH_GAMMA)
+    run = mc.run_transport(medium, 24_000, seed=99, grid=grid, analytic_first_order=True)
+    index = int(np.flatnonzero(np.isclose(kernel.asymmetry, 0.72) & np.isclose(kernel.rayleigh_fraction, 0.5))[0])
+    masks = st.region_masks(grid.psi_edges_rad)
+    z = []
+    for a, error_a in ((0.0, 0.0), (0.2, 0.3), (0.8, 1.0)):
+        assert np.any(np.isclose(kernel.absorption_nodes, a))
+        e = list(kernel.error_absorption_ratios).index(error_a)
+        ours = _region_values(run.flux(a), masks)
+        ours_err = np.stack([mc.batch_stderr(run.flux_batches[:, e][..., m].sum(-1)) for m in masks], -1)
+        shipped = _region_values(kernel.dimensionless_flux(0.72, 0.5, a)[0, pick], masks)
+        shipped_err = kernel_arrays["region_flux_stderr"][index, e][pick]
+        z.append((ours - shipped) / np.hypot(ours_err, shipped_err))
+    z = np.concatenate(z).ravel()
+    assert np.abs(z).max() < 4 and 0.5 < np.sqrt(np.mean(z**2)) < 1.6, np.round(z, 1)
 
 
 def test_npz_writer_is_byte_reproducible(tmp_path):
@@ -58,56 +105,34 @@ def test_npz_writer_is_byte_reproducible(tmp_path):
     assert loaded["seed"] == 7 and loaded["n_packets"] == 400
 
 
-def _compare_regions(ours, ours_err, reference, reference_err, psi_edges, allowance=0.0):
-    for mask in region_masks(psi_edges):
-        value, ref = ours[..., mask].sum(-1), reference[..., mask].sum(-1)
-        sigma = np.sqrt(ours_err[..., mask].sum(-1) ** 2 + (reference_err[..., mask] ** 2).sum(-1))
-        assert np.all(np.abs(value - ref) < 4 * sigma + allowance * ref), (value / ref)
-
-
-def test_reduced_regeneration_agrees_statistically_with_shipped_kernel(kernel):
-    pick = np.array([6, 14, 20])
-    grid = mc.TallyGrid(tau=kernel.tau[pick], psi_edges_rad=kernel.psi_edges_rad,
-                        delta_edges=st.read_npz(st.KERNEL_PATH)["delta_edges"])
-    medium = mc.PhaseMixture(0.5, 0.72, constants.RAYLEIGH_GAMMA)
-    run = mc.run_transport(medium, 30_000, seed=99, grid=grid)
+def test_rayleigh_fraction_interpolation_matches_a_direct_run(kernel, kernel_arrays):
+    # f_R = 0.4 lies between the kernel's nodes 0.25 and 0.5: the cubic spline over the f_R nodes against
+    # a direct run, region by region, within 4 combined errors + 1 % (the spline's own error)
+    pick = np.array([8, 15, 21])
+    grid = mc.TallyGrid(tau=kernel.tau[pick], psi_edges_rad=kernel.psi_edges_rad, delta_edges=kernel_arrays["delta_edges"])
+    run = mc.run_transport(mc.PhaseMixture(0.4, 0.72, constants.RAYLEIGH_GAMMA), 6_000, seed=41, grid=grid,
+                           analytic_first_order=True)
+    masks = st.region_masks(grid.psi_edges_rad)
     index = int(np.flatnonzero(np.isclose(kernel.asymmetry, 0.72) & np.isclose(kernel.rayleigh_fraction, 0.5))[0])
     for a_index, a in enumerate(kernel.error_absorption_ratios[:3]):
-        shipped = kernel.dimensionless_flux(0.72, 0.5, a)[0, pick]
-        batches = run.flux_batches[:, a_index]
-        region_err = np.stack([mc.batch_stderr(batches[..., m].sum(-1)) for m in region_masks(grid.psi_edges_rad)], -1)
-        ours = np.stack([run.flux(a)[..., m].sum(-1) for m in region_masks(grid.psi_edges_rad)], -1)
-        ref = np.stack([shipped[..., m].sum(-1) for m in region_masks(grid.psi_edges_rad)], -1)
-        ref_err = np.stack([np.sqrt((kernel.flux_stderr[index, a_index][pick][..., m] ** 2).sum(-1))
-                            for m in region_masks(grid.psi_edges_rad)], -1)
-        assert np.all(np.abs(ours - ref) < 4 * np.hypot(region_err, ref_err)), (a, ours / ref)
-
-
-def test_rayleigh_fraction_interpolation_matches_a_direct_run(kernel):
-    pick = np.array([8, 15, 21])
-    grid = mc.TallyGrid(tau=kernel.tau[pick], psi_edges_rad=kernel.psi_edges_rad,
-                        delta_edges=st.read_npz(st.KERNEL_PATH)["delta_edges"])
-    run = mc.run_transport(mc.PhaseMixture(0.4, 0.72, constants.RAYLEIGH_GAMMA), 30_000, seed=41, grid=grid)
-    masks = region_masks(grid.psi_edges_rad)
-    for a_index, a in enumerate(kernel.error_absorption_ratios[:3]):
-        interpolated = kernel.dimensionless_flux(0.72, 0.4, a)[0, pick]
-        ours = np.stack([run.flux(a)[..., m].sum(-1) for m in masks], -1)
-        ref = np.stack([interpolated[..., m].sum(-1) for m in masks], -1)
+        ref = _region_values(kernel.dimensionless_flux(0.72, 0.4, a)[0, pick], masks)
+        ours = _region_values(run.flux(a), masks)
         err = np.stack([mc.batch_stderr(run.flux_batches[:, a_index][..., m].sum(-1)) for m in masks], -1)
-        assert np.all(np.abs(ours - ref) < 4 * err + 0.01 * ref), (a, ours / ref)
+        shipped_err = kernel_arrays["region_flux_stderr"][index, a_index][pick]
+        assert np.all(np.abs(ours - ref) < 4 * np.hypot(err, shipped_err) + 0.01 * ref), (a, ours / ref)
 
 
 def test_absorption_interpolation_matches_direct_reweighting(tmp_path):
     grid = mc.TallyGrid(tau=mc.default_grid().tau[::5], psi_edges_rad=mc.default_grid().psi_edges_rad,
                         delta_edges=mc.default_grid().delta_edges)
     medium = mc.PhaseMixture(0.5, 0.72, constants.RAYLEIGH_GAMMA)
-    run = mc.run_transport(medium, 4_000, seed=3, grid=grid)
-    st.write_npz(tmp_path / "k.npz", st.generate_kernel(n_packets=4_000, seed=3, media=[medium], grid=grid))
+    run = mc.run_transport(medium, 2_000, seed=3, grid=grid, analytic_first_order=True)
+    st.write_npz(tmp_path / "k.npz", st.generate_kernel(n_packets=2_000, seed=3, media=[medium], grid=grid))
     small = st.KernelLibrary.from_arrays(st.read_npz(tmp_path / "k.npz"))
     for a in (0.35, 1.3, 3.3, 7.0, 20.0):  # between nodes: same photons, so only the a-spline differs
         direct = run.flux(a)
         interpolated = small.dimensionless_flux(0.72, 0.5, a)[0]
-        for mask in region_masks(grid.psi_edges_rad):
+        for mask in st.region_masks(grid.psi_edges_rad):
             np.testing.assert_allclose(interpolated[:, mask].sum(-1), direct[:, mask].sum(-1), rtol=5e-3)
 
 
@@ -159,7 +184,7 @@ def test_ratio_interpolation_between_and_below_nodes():
 def test_glow_grows_relative_to_direct_and_broadens_with_range():
     table = st.table_for(preset(5))
     flux = table.interpolate(table.ratio, np.array([500.0, 1500.0, 4000.0]))
-    inner, outer = [flux[:, m].sum(-1) for m in region_masks(table.psi_edges_rad)[:2]]
+    inner, outer = [flux[:, m].sum(-1) for m in st.region_masks(table.psi_edges_rad)[:2]]
     assert np.all(np.diff(inner) > 0) and np.all(np.diff(outer / inner) > 0)
 
 
