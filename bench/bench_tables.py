@@ -62,9 +62,9 @@ def main():
     generate = RESULTS / "tables_generate.json"
     if generate.exists():
         result["production_generation"] = json.loads(generate.read_text())
-    packets = 20_000
+    packets = 5_000
     t0 = time.perf_counter()
-    mc.run_transport(mc.PhaseMixture(0.5, 0.72, constants.RAYLEIGH_GAMMA), packets, seed=3)
+    mc.run_transport(mc.PhaseMixture(0.5, 0.72, constants.RAYLEIGH_GAMMA), packets, seed=3, analytic_first_order=True)
     seconds = time.perf_counter() - t0
     result["mc_packets_per_s_one_core"] = round(packets / seconds)
     result["full_kernel_one_core_estimate_s"] = round(len(st.kernel_media()) * st.DEFAULT_PACKETS * seconds / packets)

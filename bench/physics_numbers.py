@@ -1,5 +1,6 @@
 """Numbers quoted in docs/physics.md: extinction of the nominal atmosphere, the ozone ratio at
-4500 m, the calibration check, the glow/direct ratios of notes 5.6, and validation summaries.
+4500 m, the aerosol extinction at the platform against LOWTRAN7's profile, the calibration check,
+the glow/direct ratios of notes 5.6, and validation summaries.
 
 Run: PYTHONPATH=src .venv/bin/python bench/physics_numbers.py  (writes bench/results/physics.json)
 """
@@ -19,6 +20,7 @@ from scipy.integrate import trapezoid  # noqa: E402
 from tti_core.physics import mc_transport as mc  # noqa: E402
 from tti_core.physics import phase  # noqa: E402
 from tti_core.physics import single_scatter as ss  # noqa: E402
+from tti_core.physics import atmosphere as atm  # noqa: E402
 from tti_core.physics.atmosphere import Atmosphere, preset, preset_levels  # noqa: E402
 from tti_core.physics.engagement import Engagement  # noqa: E402
 from tti_core.physics.imager import Imager  # noqa: E402
@@ -48,11 +50,32 @@ def ozone_ratio_4500() -> dict:
             "direct_atm6_over_atm5": float(f"{direct[1] / direct[0]:.3g}")}
 
 
-def calibration_check() -> float:
-    imager = Imager()
+def aerosol_at_platform() -> dict:
+    """550 nm aerosol extinction at 1.5 km: taking V as local (the model until issue 21) against the
+    LOWTRAN7 height profile from the surface (now), and their ratio, for the thesis visibilities."""
+    out = {}
+    for v in (5.0, 23.0, 50.0):
+        local = atm.aerosol_extinction_550_per_km(v)
+        profile = atm.aerosol_extinction_at_altitude_550_per_km(v, 1500.0)
+        out[f"V={v:g} km"] = {"local_per_km": round(local, 4), "lowtran_profile_per_km": round(profile, 4),
+                              "local_over_lowtran": round(local / profile, 2)}
+    return out
+
+
+def calibration() -> dict:
+    """DESIGN 4's rule: 50 counts per 10 ms frame in the 10 degree window, 50 mW/sr at 2600 m, ATM 5,
+    AOA (0, 0). With a 1 m^2 aperture the window holds `counts_per_m2`; the constant is 50 over it,
+    and the shipped constant's window count is checked."""
     engagement = Engagement(50.0, 500.0, 2600.0, 0.0, 0.0, preset(5))
-    _, window = RingGeometry(imager.sensor).membership(engagement.line_of_sight)
-    return float(imager.expected_frame(engagement, 0.0).reshape(-1)[window].sum())
+    unit = Imager(aperture_efficiency_m2=1.0)
+    _, window = RingGeometry(unit.sensor).membership(engagement.line_of_sight)
+    parts = unit.expected_components(engagement, 0.0)
+    direct, scattered = parts.direct.reshape(-1)[window].sum(), parts.scattered.reshape(-1)[window].sum()
+    shipped = Imager()
+    return {"counts_per_m2": float(f"{direct + scattered:.4g}"), "direct_share": round(float(direct / (direct + scattered)), 3),
+            "derived_aperture_efficiency_m2": float(f"{50.0 / (direct + scattered):.4g}"),
+            "shipped_aperture_efficiency_m2": shipped.aperture_efficiency_m2,
+            "window_counts_with_shipped": round(float(shipped.expected_frame(engagement, 0.0).reshape(-1)[window].sum()), 3)}
 
 
 def notes_5_6_comparison() -> dict:
@@ -77,7 +100,8 @@ def notes_5_6_comparison() -> dict:
 def first_order_summary() -> dict:
     grid = mc.default_grid()
     grid = mc.TallyGrid(tau=np.array([0.03, 0.2, 0.8, 2.0]), psi_edges_rad=grid.psi_edges_rad, delta_edges=grid.delta_edges)
-    run = mc.run_transport(mc.PhaseMixture(0.5, 0.72, 0.017), 400_000, seed=12, grid=grid, exact_absorption_ratios=(1.0, 3.0))
+    run = mc.run_transport(mc.PhaseMixture(0.5, 0.72, 0.017), 200_000, seed=12, grid=grid, exact_absorption_ratios=(1.0, 3.0),
+                           path_cut=20.0)
     upper, lower = np.degrees(grid.psi_edges_rad[1:]), np.degrees(grid.psi_edges_rad[:-1])
     masks = [(upper > lo) & (lower < hi) for lo, hi in [(0.2, 2.5), (2.5, 14), (14, 45), (45, 180)]]
     ratios, reweight = {}, {}
@@ -94,7 +118,7 @@ def first_order_summary() -> dict:
     return {"tau": grid.tau.tolist(), "regions_deg": [[0.2, 2.5], [2.5, 14], [14, 45], [45, 180]],
             "order1_mc_over_closed_form": ratios, "reweighted_over_exact_absorption": reweight,
             "net_flux_over_inverse_square": [round(float(x), 4) for x in total],
-            "net_flux_stderr": [round(float(x), 4) for x in err * grid.tau**2], "packets": 400_000}
+            "net_flux_stderr": [round(float(x), 4) for x in err * grid.tau**2], "packets": 200_000}
 
 
 def small_angle_summary() -> dict:
@@ -102,7 +126,7 @@ def small_angle_summary() -> dict:
     for tau, packets in ((0.5, 200_000), (1.5, 200_000)):
         grid = mc.default_grid()
         grid = mc.TallyGrid(tau=np.array([tau]), psi_edges_rad=grid.psi_edges_rad, delta_edges=grid.delta_edges)
-        run = mc.run_transport(mc.PhaseMixture(0.0, 0.72, 0.017), packets, seed=6, grid=grid)
+        run = mc.run_transport(mc.PhaseMixture(0.0, 0.72, 0.017), packets, seed=6, grid=grid, path_cut=20.0)
         lower, upper = grid.psi_edges_rad[:-1], grid.psi_edges_rad[1:]
         rows = []
         for lo, hi in [(0.5, 1.0), (1.0, 2.0), (2.0, 4.0), (4.0, 8.0), (8.0, 16.0)]:
@@ -118,7 +142,8 @@ def small_angle_summary() -> dict:
 def main():
     result = {
         "nominal_1500_m": extinction(preset(5)), "nominal_sea_level": extinction(Atmosphere(40.0, 23.0, "rural", 0.0)),
-        "ozone_ratio_4500_m": ozone_ratio_4500(), "calibration_window_counts": round(calibration_check(), 3),
+        "ozone_ratio_4500_m": ozone_ratio_4500(), "aerosol_550_at_1500_m": aerosol_at_platform(),
+        "calibration": calibration(),
         "notes_5_6": notes_5_6_comparison(), "first_order": first_order_summary(), "small_angle": small_angle_summary(),
     }
     out = Path(__file__).resolve().parent / "results" / "physics.json"
