@@ -62,12 +62,18 @@ def main():
     generate = RESULTS / "tables_generate.json"
     if generate.exists():
         result["production_generation"] = json.loads(generate.read_text())
-    packets = 5_000
-    t0 = time.perf_counter()
-    mc.run_transport(mc.PhaseMixture(0.5, 0.72, constants.RAYLEIGH_GAMMA), packets, seed=3, analytic_first_order=True)
-    seconds = time.perf_counter() - t0
-    result["mc_packets_per_s_one_core"] = round(packets / seconds)
-    result["full_kernel_one_core_estimate_s"] = round(len(st.kernel_media()) * st.DEFAULT_PACKETS * seconds / packets)
+    # A medium's cost is a fixed part (the exact first order, the diffusion remainder of each batch) plus
+    # one per packet: two runs separate them (one run of 5,000 packets, 114 packets/s, was mostly the fixed part).
+    seconds = {}
+    for packets in (2_000, 8_000):
+        t0 = time.perf_counter()
+        mc.run_transport(mc.PhaseMixture(0.5, 0.72, constants.RAYLEIGH_GAMMA), packets, seed=3, analytic_first_order=True)
+        seconds[packets] = time.perf_counter() - t0
+    per_packet = (seconds[8_000] - seconds[2_000]) / 6_000
+    fixed = seconds[2_000] - 2_000 * per_packet
+    result["mc_packets_per_s_one_core"] = round(1.0 / per_packet)
+    result["mc_fixed_s_per_medium"] = round(fixed, 1)
+    result["full_kernel_one_core_estimate_s"] = round(len(st.kernel_media()) * (fixed + st.DEFAULT_PACKETS * per_packet))
     kernel = st.load_kernel()
     atmospheres = [preset(n) for n in range(1, 28)] + [Atmosphere(70.0, 8.0, "urban", 500.0)]
     result["derive_table_ms"] = derive_ms(kernel, atmospheres)
