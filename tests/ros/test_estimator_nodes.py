@@ -8,46 +8,17 @@ import rclpy  # noqa: E402
 
 from pipeline_tools import close, make_node  # noqa: E402
 from rostools import ros_context, spin_until  # noqa: E402
+from samples import T0_NS, bins_msgs, both_streams, window_msgs  # noqa: E402
 from tti_core.estimators.curve_fit.profile import fit_profile  # noqa: E402
 from tti_core.estimators.curve_fit.thesis import fit_thesis  # noqa: E402
 from tti_core.estimators.param_match.canonical_set import load_canonical_set  # noqa: E402
 from tti_core.estimators.param_match.dispatch import ESTIMATORS  # noqa: E402
-from tti_core.physics.atmosphere import preset  # noqa: E402
-from tti_core.streams.signal_model import SignalModel, ring_bin_means, window_frame_means  # noqa: E402
 from tti_estimator.curve_fit import CurveFitNode  # noqa: E402
 from tti_estimator.param_match import ParamMatchNode  # noqa: E402
 from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate  # noqa: E402
 from tti_ros.conversions import ns_to_stamp, stamp_to_ns  # noqa: E402
 
 pytestmark = pytest.mark.ros
-T0_NS = 5 * 10**9
-MODEL = SignalModel(preset(5))
-
-
-def bins_msgs(n_bins=25, seed=1, intensity=50.0, v=500.0, range_end=1500.0):
-    """n_bins consecutive /uv/rings messages of a Poisson draw from the signal model."""
-    means = ring_bin_means(MODEL, intensity, v, range_end, n_bins=n_bins)
-    z = np.random.default_rng(seed).poisson(means)
-    msgs = []
-    for b in range(n_bins):
-        m = RingSums(first_frame_index=10 * b, last_frame_index=10 * b + 9, frames_binned=10, integration_time_s=0.1,
-                     ring_inner_radius_deg=[0.0, 2.5, 14.0], ring_outer_radius_deg=[2.5, 14.0, 45.0],
-                     sums=[int(x) for x in z[b]], pixels=[20, 900, 8000])
-        m.header.stamp = ns_to_stamp(T0_NS + (b + 1) * 10**8)
-        msgs.append(m)
-    return msgs, z
-
-
-def window_msgs(n_frames=230, seed=2, intensity=50.0, v=500.0, range_end=1200.0):
-    means = window_frame_means(MODEL, intensity, v, range_end, n_frames=n_frames)
-    counts = np.random.default_rng(seed).poisson(means)
-    msgs = []
-    for k in range(n_frames):
-        m = RingSums(first_frame_index=k, last_frame_index=k, frames_binned=1, integration_time_s=0.01,
-                     ring_inner_radius_deg=[0.0], ring_outer_radius_deg=[10.0], sums=[int(counts[k])], pixels=[300])
-        m.header.stamp = ns_to_stamp(T0_NS + (k + 1) * 10**7)
-        msgs.append(m)
-    return msgs, counts
 
 
 def run_node(node_cls, topic, family, msgs, expected_count, **params):
@@ -88,6 +59,22 @@ def test_param_match_node_equals_the_library(method):
         assert est.frames_used == 20 and stamp_to_ns(est.window_start) == T0_NS + i * 10**8
 
 
+def test_param_match_default_estimates_every_window_on_the_continuous_model():
+    """method continuous (the default), in its worker process, every_window: all 6 windows, each equal to
+    param_match/continuous in the library with the boresight continuous stream model."""
+    from tti_core.estimators.param_match.continuous import METHOD, estimate_continuous
+    from tti_core.streams.continuous_model import continuous_stream_model
+    msgs, z = bins_msgs()
+    got, diag = run_node(ParamMatchNode, "/uv/rings", "param_match", msgs, expected_count=6, every_window=True)
+    model = continuous_stream_model(0.0, 0.0)
+    assert not diag.get("windows_dropped")
+    for i, (stamp, (est, conf)) in enumerate(got.items()):
+        lib = estimate_continuous(z[i:i + 20], model)
+        assert stamp == T0_NS + (20 + i) * 10**8
+        assert est.method == METHOD and (est.status, est.tti_s, est.range_m) == (lib.status, lib.tti_s, lib.range_m)
+        assert (conf.interval_lower_s, conf.interval_upper_s) == (lib.interval_lower_s, lib.interval_upper_s)
+
+
 @pytest.mark.parametrize("method,fit", [("profile", fit_profile), ("thesis", fit_thesis)])
 def test_curve_fit_node_equals_the_library(method, fit):
     msgs, counts = window_msgs()
@@ -113,31 +100,6 @@ def test_a_gap_resets_the_window_and_bad_sums_are_reported():
     got, diag = run_node(ParamMatchNode, "/uv/rings", "param_match", msgs, expected_count=8, method="thesis")
     assert list(got) == [T0_NS + (b + 1) * 10**8 for b in range(32, 40)]
     assert diag["bad_message_radii"] == 1 and diag["window_reset"] >= 1
-
-
-def both_streams(n_bins=24, seed=4, intensity=50.0, v=500.0, range_end=1200.0):
-    """Ring bins and window frames of the SAME Poisson frames: per-annulus draws A, B, C, D."""
-    annuli = SignalModel(preset(5), ring_radii_deg=(2.5, 10.0, 14.0, 45.0))
-    rng = np.random.default_rng(seed)
-    n_frames = 10 * n_bins
-    frame_means = annuli.frame_means(intensity, v, range_end, n_frames)  # (frames, 4)
-    abcd = rng.poisson(frame_means)
-    window = abcd[:, 0] + abcd[:, 1]
-    rings = np.stack([abcd[:, 0], abcd[:, 1] + abcd[:, 2], abcd[:, 3]], axis=1).reshape(n_bins, 10, 3).sum(axis=1)
-    msgs = []
-    for k in range(n_frames):
-        m = RingSums(first_frame_index=k, last_frame_index=k, frames_binned=1, integration_time_s=0.01,
-                     ring_inner_radius_deg=[0.0], ring_outer_radius_deg=[10.0], sums=[int(window[k])], pixels=[300])
-        m.header.stamp = ns_to_stamp(T0_NS + (k + 1) * 10**7)
-        msgs.append(("/uv/window", m))
-        if (k + 1) % 10 == 0:
-            b = k // 10
-            r = RingSums(first_frame_index=10 * b, last_frame_index=k, frames_binned=10, integration_time_s=0.1,
-                         ring_inner_radius_deg=[0.0, 2.5, 14.0], ring_outer_radius_deg=[2.5, 14.0, 45.0],
-                         sums=[int(x) for x in rings[b]], pixels=[20, 900, 8000])
-            r.header.stamp = m.header.stamp
-            msgs.append(("/uv/rings", r))
-    return msgs, rings, window
 
 
 def run_fusion(msgs, track=False, until=lambda got: len(got) == 5, before_streaming=lambda fusion: None,
@@ -183,7 +145,7 @@ def assert_equals_the_library(got, rings, window, model):
 def test_fusion_node_equals_the_library_and_tracker_follows():
     from tti_core.estimators.joint.model import default_model
     msgs, rings, window = both_streams()
-    got, _, values, _ = run_fusion(msgs, track=True)
+    got, _, values, _ = run_fusion(msgs, track=True, method="joint/poisson")
     assert_equals_the_library(got["fusion"], rings, window, default_model())
     assert values["model_aoa_deg"] == "0, 0"
     track = [m for _, m in sorted(got["track"].items())]
@@ -212,7 +174,7 @@ def test_fusion_estimates_with_the_model_of_the_aoa_cell_and_reports_a_bad_aoa(g
     msgs, rings, window = both_streams()
     ring_msgs = at_aoa(msgs, 25.3, -15.2)
     ring_msgs[21].aoa_azimuth_rad = math.nan
-    got, counters, values, _ = run_fusion(msgs, aoa_grid_deg=grid_deg)
+    got, counters, values, _ = run_fusion(msgs, aoa_grid_deg=grid_deg, method="joint/poisson")
     assert counters.get("bad_aoa") == 1 and values["model_aoa_deg"] == f"{cell[0]:g}, {cell[1]:g}"
     assert_equals_the_library(got["fusion"], rings, window, default_model(*cell))
     if grid_deg:  # the model matters: the boresight model's estimates differ
@@ -221,30 +183,48 @@ def test_fusion_estimates_with_the_model_of_the_aoa_cell_and_reports_a_bad_aoa(g
         assert all(b != e.tti_s for b, (_, e) in zip(boresight, sorted(got["fusion"].items())))
 
 
+def test_fusion_default_estimates_every_window_with_the_continuous_model_of_its_cell():
+    """method joint/continuous (the default), in its worker process, every_window (as in replays):
+    every one of the 5 windows is estimated, in order, none superseded, each equal to the library's on the same window with
+    the continuous stream model of the AOA cell."""
+    from tti_core.estimators.joint.continuous import METHOD, estimate_joint_continuous
+    from tti_core.streams.continuous_model import continuous_stream_model
+    msgs, rings, window = both_streams()
+    at_aoa(msgs, 25.3, -15.2)
+    got, counters, _, _ = run_fusion(msgs, every_window=True)
+    got = got["fusion"]
+    assert len(got) == 5 and not counters.get("windows_superseded") and not counters.get("windows_dropped")
+    model = continuous_stream_model(26.0, -16.0)
+    for i, (stamp, est) in enumerate(sorted(got.items())):
+        lib = estimate_joint_continuous(rings[i:i + 20], window[10 * i:10 * i + 200], model)
+        assert stamp == T0_NS + (200 + 10 * i) * 10**7
+        assert est.method == METHOD and (est.status, est.tti_s) == (lib.status, lib.tti_s)
+
+
 LAST_WINDOW_NS = T0_NS + (200 + 10 * 4) * 10**7  # the stamp of both_streams()'s fifth and last window
 
 
-def run_fusion_continuous(msgs, before_streaming=lambda fusion: None, **params):
-    """run_fusion with method joint/continuous, until the last window's estimate is out: (estimates
+def run_fusion_exact(msgs, before_streaming=lambda fusion: None, **params):
+    """run_fusion with method joint/continuous_exact, until the last window's estimate is out: (estimates
     by stamp, the node's diagnostics counters, the pid of its worker process at the end)."""
     import os
 
-    from tti_core.estimators.joint.continuous import METHOD
+    from tti_core.estimators.joint.continuous_exact import METHOD
     got, counters, _, worker_pid = run_fusion(
         msgs, until=lambda got: LAST_WINDOW_NS in got, before_streaming=before_streaming,
         at_end=lambda fusion: fusion.worker._pool.submit(os.getpid).result(timeout=60), method=METHOD, **params)
     return got["fusion"], counters, worker_pid
 
 
-def test_fusion_continuous_estimates_the_newest_window_whenever_it_is_free():
-    """method joint/continuous: the worker takes the first window, the ones that arrive while it
+def test_fusion_exact_estimates_the_newest_window_whenever_it_is_free():
+    """method joint/continuous_exact: the worker takes the first window, the ones that arrive while it
     is busy supersede each other, the newest is estimated next; each estimate equals the library's
     on its window with the model of its AOA cell, and every window is either estimated or counted
     as superseded."""
-    from tti_core.estimators.joint.continuous import METHOD, continuous_model, estimate_joint_continuous
+    from tti_core.estimators.joint.continuous_exact import METHOD, continuous_model, estimate_joint_continuous
     msgs, rings, window = both_streams()
     at_aoa(msgs, 25.3, -15.2)
-    got, counters, _ = run_fusion_continuous(msgs, preset_prior_mass=0.3)
+    got, counters, _ = run_fusion_exact(msgs, preset_prior_mass=0.3)
     superseded = counters.get("windows_superseded", 0)
     assert superseded >= 1 and len(got) + superseded == 5
     model = continuous_model(26.0, -16.0)
@@ -255,7 +235,7 @@ def test_fusion_continuous_estimates_the_newest_window_whenever_it_is_free():
 
 
 @pytest.mark.parametrize("values, words", [({"method": "joint/nope"}, "method"),
-                                           ({"method": "joint/continuous", "preset_prior_mass": 1.0},
+                                           ({"method": "joint/continuous_exact", "preset_prior_mass": 1.0},
                                             "preset_prior_mass")])
 def test_fusion_refuses_an_unknown_method_or_a_prior_mass_outside_0_1(values, words):
     from tti_estimator.fusion import FusionNode
@@ -265,14 +245,14 @@ def test_fusion_refuses_an_unknown_method_or_a_prior_mass_outside_0_1(values, wo
             make_node(FusionNode, ctx, **values)
 
 
-def test_fusion_continuous_replaces_a_worker_process_that_died():
+def test_fusion_exact_replaces_a_worker_process_that_died():
     """The worker is killed (SIGKILL) before the windows come: the node reports it on
     /diagnostics, starts another worker and goes on estimating."""
     import os
     import signal
     import time
 
-    from tti_core.estimators.joint.continuous import METHOD
+    from tti_core.estimators.joint.continuous_exact import METHOD
     killed = []
 
     def kill_worker(fusion):
@@ -280,6 +260,6 @@ def test_fusion_continuous_replaces_a_worker_process_that_died():
         os.kill(killed[0], signal.SIGKILL)
         time.sleep(1.0)  # the pool sees its process gone
 
-    got, counters, worker_pid = run_fusion_continuous(both_streams()[0], kill_worker)
+    got, counters, worker_pid = run_fusion_exact(both_streams()[0], kill_worker)
     assert counters.get("worker_restarts") == 1 and worker_pid != killed[0]
     assert got and all(m.method == METHOD for m in got.values())

@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -31,7 +32,7 @@ def start_arguments(tmp_path):
     return {
         ("tti_bringup", "record"): ("record", ["-p", f"output:={tmp_path / 'bag'}"], ()),
         ("tti_bringup", "echo"): ("echo", [], ("/rosout", "--timeout", "30")),
-        ("tti_bringup", "play"): ("play", ["-p", f"bag:={tmp_path / 'bag'}", "-p", "start_delay_s:=30.0"], ()),
+        ("tti_bringup", "play"): ("play", ["-p", f"bag:={REFERENCE_BAG}", "-p", "start_delay_s:=30.0"], ()),
         ("tti_estimator", "curve_fit"): ("curve_fit", ["-p", "method:=thesis"], ()),
         ("tti_estimator", "param_match"): ("param_match", ["-p", "method:=thesis"], ()),
         ("tti_estimator", "aoa_rings"): ("aoa_rings", [], ()),
@@ -57,27 +58,14 @@ def test_every_executable_has_a_start_test(tmp_path):
     assert not missing, f"executables without a start/stop test: {sorted(missing)}"
 
 
-@pytest.fixture(scope="module")
-def recorded_bag(tmp_path_factory):
-    """A small bag, so that play has something to open."""
-    path = tmp_path_factory.mktemp("bags") / "bag"
-    proc = spawn("tti_bringup", "record", "-p", f"output:={path}")
-    with ros_context() as ctx:
-        node = rclpy.create_node("probe", context=ctx)
-        assert spin_until(lambda: "record" in node.get_node_names(), [node])
-        node.destroy_node()
-    code, _, err = stop(proc)
-    assert code == 0, err
-    assert (path / "metadata.yaml").is_file(), err
-    return path
+#: A bag with messages for play to open (an empty one it refuses: it would replay nothing).
+REFERENCE_BAG = Path(__file__).resolve().parents[2] / "bags" / "ring_level"
 
 
 @pytest.mark.parametrize("package,name", [e for e in installed_executables()
                                           if e not in OFFLINE_TOOLS], ids=lambda v: v)
-def test_starts_is_visible_and_stops_on_sigint(package, name, tmp_path, recorded_bag):
+def test_starts_is_visible_and_stops_on_sigint(package, name, tmp_path):
     node_name, ros_args, args = start_arguments(tmp_path)[(package, name)]
-    if name == "play":
-        ros_args = ["-p", f"bag:={recorded_bag}", "-p", "start_delay_s:=30.0"]
     proc = spawn(package, name, *ros_args, args=args)
     with ros_context() as ctx:
         probe = rclpy.create_node("probe", context=ctx)
@@ -116,10 +104,10 @@ def _ignores_stop_signals(pid: int) -> bool:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_fusion_continuous_stops_cleanly_with_its_worker_process(sig):
-    """method joint/continuous starts a worker process; once it is up, a stop signal to the whole
+def test_fusion_exact_stops_cleanly_with_its_worker_process(sig):
+    """method joint/continuous_exact starts a worker process; once it is up, a stop signal to the whole
     process group (as Ctrl-C sends) ends both, exit 0, no traceback."""
-    proc = spawn("tti_estimator", "fusion", "-p", "method:=joint/continuous", start_new_session=True)
+    proc = spawn("tti_estimator", "fusion", "-p", "method:=joint/continuous_exact", start_new_session=True)
     with ros_context() as ctx:
         probe = rclpy.create_node("probe", context=ctx)
         assert spin_until(lambda: "fusion" in probe.get_node_names() or proc.poll() is not None, [probe])
@@ -178,3 +166,24 @@ def test_session_domain_keeps_other_runs_out():
                 node.destroy_node()
             stop(proc)
     assert results == {"other": False, "ours": True}
+
+
+def test_sigint_ends_a_canonical_set_build_at_once(tmp_path):
+    """param_match building its canonical set (35 to 90 s) into a new file stops on SIGINT within
+    seconds, exit 0, no traceback, and leaves no set behind (issue 25: it ran on until killed)."""
+    import time
+
+    target = tmp_path / "new_set.npz"
+    proc = spawn("tti_estimator", "param_match", "-p", "method:=poisson", "-p", f"canonical_set_path:={target}")
+    with ros_context() as ctx:
+        probe = rclpy.create_node("probe", context=ctx)
+        assert spin_until(lambda: "param_match" in probe.get_node_names() or proc.poll() is not None, [probe],
+                          timeout_s=60)
+        probe.destroy_node()
+    time.sleep(2.0)  # well into the build (the node joins the graph before it starts)
+    assert proc.poll() is None, proc.communicate()[1]
+    sent = time.monotonic()
+    code, _, err = stop(proc, signal.SIGINT, timeout_s=20)
+    assert code == 0 and "Traceback" not in err, err
+    assert time.monotonic() - sent < 5.0, f"{time.monotonic() - sent:.1f} s after SIGINT"
+    assert "rebuilding" in err and not target.exists()

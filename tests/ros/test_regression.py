@@ -18,6 +18,7 @@ import rclpy  # noqa: E402
 
 from pipeline_tools import close, make_node  # noqa: E402
 from rostools import ros_context, spin_until  # noqa: E402
+from tti_bringup.pipeline import ESTIMATORS, REAL_TIME_ESTIMATORS, every_window  # noqa: E402
 from tti_bringup.play import Player  # noqa: E402
 from tti_bringup.reference_bags import ESTIMATE_TOPICS, recorded  # noqa: E402
 from tti_bringup.regression import SIGMA_FRACTION, differences  # noqa: E402
@@ -34,15 +35,10 @@ BAGS = Path(__file__).resolve().parents[2] / "bags"
 
 
 def estimator_nodes(ctx):
-    """The estimators of the reference pipeline, thesis variants on their own topics."""
-    def thesis(cls, family, **params):
-        remaps = [a for kind in ("estimate", "confidence")
-                  for a in ("-r", f"/tti/{family}/{kind}:=/tti/{family}_thesis/{kind}")]
-        return cls(context=ctx, cli_args=["--ros-args", "-r", f"__node:={family}_thesis", *remaps,
-                                          *[a for k, v in params.items() for a in ("-p", f"{k}:={v}")]])
-    return [make_node(ParamMatchNode, ctx, method="poisson"), thesis(ParamMatchNode, "param_match", method="thesis"),
-            make_node(CurveFitNode, ctx, method="profile"), thesis(CurveFitNode, "curve_fit", method="thesis"),
-            make_node(FusionNode, ctx), make_node(TrackerNode, ctx)]
+    """The estimators of the reference pipeline (the runner's table: names, methods, remaps)."""
+    classes = {"param_match": ParamMatchNode, "curve_fit": CurveFitNode, "fusion": FusionNode, "tracker": TrackerNode}
+    specs = [every_window(ESTIMATORS[family]) for family in REAL_TIME_ESTIMATORS]  # a replay: every window
+    return [classes[spec.executable](context=ctx, cli_args=spec.ros_args()) for spec in specs]
 
 
 def replay(bag, topics, with_rings_node):
@@ -60,7 +56,9 @@ def replay(bag, topics, with_rings_node):
         player = make_node(Player, ctx, bag=str(bag), topics=topics, fast=True, start_delay_s=0.5)
         nodes.append(player)
         assert spin_until(lambda: player.finished, nodes, timeout_s=300)
-        spin_until(lambda: len(got) >= expected, nodes, timeout_s=20)
+        # the continuous estimators finish in their worker processes, every window in order
+        spin_until(lambda: len(got) >= expected and not any(getattr(n, "busy", False) for n in nodes), nodes,
+                   timeout_s=300)
         close(nodes)
     return got
 
@@ -131,3 +129,18 @@ def test_a_change_a_user_cares_about_fails(field, factor):
     topic = "/tti/f/estimate" if field == "tti_s" else "/tti/f/confidence"
     setattr(got[(topic, 1)], field, getattr(want[(topic, 1)], field) + factor * se_s)
     assert len(differences(want, got)) == 1 and factor > 2 * SIGMA_FRACTION
+
+
+def test_the_continuous_estimators_are_held_to_their_quadrature_precision():
+    """joint/continuous: a 19 % standard-error move and a 0.6 sigma interval end (what Ubuntu
+    24.04's numpy made of the reference bags) pass; a status change or a 2 sigma bias fails."""
+    key_e, key_c = ("/tti/fusion/estimate", 1), ("/tti/fusion/confidence", 1)
+    want = {key_e: _message(TtiEstimate, method="joint/continuous", valid=True, tti_s=3.16, message="O3 36.5 ppb", iterations=4),
+            key_c: _message(TtiConfidence, standard_error_s=0.0085, interval_upper_s=3.1753, confidence=0.70)}
+    got = {key_e: _message(TtiEstimate, method="joint/continuous", valid=True, tti_s=3.16, message="O3 36.6 ppb", iterations=9),
+           key_c: _message(TtiConfidence, standard_error_s=0.0101, interval_upper_s=3.1807, confidence=0.63)}
+    got[key_e].range_m, want[key_e].range_m = 1261.6, 1335.8  # another arena peak's best point
+    assert differences(want, got) == []
+    got[key_e].tti_s = 3.16 + 2 * 0.0085
+    got[key_e].status = 11
+    assert differences(want, got) == ["/tti/fusion/estimate @1: status 0 -> 11", "/tti/fusion/estimate @1: tti_s 3.16 -> 3.177"]

@@ -2,11 +2,13 @@
 the truth as they arrive, everything recorded to an MCAP bag, a plot of the estimates.
 
     ros2 run tti_bringup demo                      # default engagement, real time
-    ros2 run tti_bringup demo --fast --out bags/demo/run1 --scenario my.yaml --set seed=4
+    ros2 run tti_bringup demo --fast --out bags/demo/run1 --scenario my_engagement.yaml --set seed=4
+    ros2 run tti_bringup demo --namespace /pod1    # every node and topic under /pod1
 
 Writes into --out (default bags/demo/<date-time>): bag/ (rosbag2, MCAP), estimates.csv,
 estimates.png; prints a live table and, at the end, each estimator's rms error and interval
-coverage over the run.
+coverage over the run. With --monitor only the monitor runs (table, CSV, plot), the nodes being
+started elsewhere: by tti_bringup/launch/demo.launch.py, one process each.
 """
 from __future__ import annotations
 
@@ -18,17 +20,20 @@ import time
 from dataclasses import dataclass
 
 from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
 
-from tti_bringup.pipeline import REAL_TIME_ESTIMATORS, argument_parser, node_specs, parse_overrides, \
-    resolve_scenario, run_composed, selected_estimators
+from tti_bringup.pipeline import REAL_TIME_ESTIMATORS, argument_parser, check_new_directory, checked_namespace, \
+    node_specs, parse_overrides, resolve_scenario, run_composed, selected_estimators
 from tti_msgs.msg import EngagementTruth, TtiConfidence, TtiEstimate
-from tti_ros import qos
+from tti_ros import qos, topics
+from tti_ros.node_main import run
 from tti_ros.conversions import stamp_to_ns
+from tti_ros.pairing import EstimatePairs
 
 #: Column label of each estimator family in the live table.
-LABELS = {"param_match": "PM poisson", "param_match_thesis": "PM thesis", "curve_fit": "CF profile",
-          "curve_fit_thesis": "CF thesis", "fusion": "joint", "fusion_continuous": "joint cont",
-          "track": "track"}
+LABELS = {"param_match": "PM cont", "param_match_presets": "PM presets", "param_match_thesis": "PM thesis",
+          "curve_fit": "CF profile", "curve_fit_thesis": "CF thesis", "fusion": "joint cont",
+          "fusion_presets": "joint presets", "fusion_exact": "joint exact", "track": "track"}
 PRINT_EVERY_S = 0.5
 #: The plot's interval band breaks where valid estimates are further apart than this (1.5 ring bins).
 BAND_GAP_S = 0.15
@@ -58,30 +63,31 @@ class Row:
 class Monitor(Node):
     """Collect truth and estimates; print a table row every PRINT_EVERY_S of engagement time.
 
-    A row at stamp S shows each estimator's latest estimate carried to S: an estimate of TTI
-    at its own stamp t predicts tti - (S - t) at S, so rows compare like with like. The monitor
+    A row at stamp S shows each estimator's latest estimate up to S carried to S: an estimate of
+    TTI at its own stamp t predicts tti - (S - t) at S, so rows compare like with like. A row is
+    printed once every estimator has published at or after S (an estimator in a worker process
+    may lag the others by seconds; the rest at the end of the run). The monitor
     is `finished` (the run may end) once every estimator has caught up with the truth: on a
     loaded machine the nodes can fall seconds behind the simulator, whose end alone would leave
     their last windows unestimated.
     """
 
-    def __init__(self, families: list[str]):
-        super().__init__("demo_monitor")
+    def __init__(self, families: list[str], **node_kwargs):
+        super().__init__("demo_monitor", **node_kwargs)
         self.families = families
         self.truth: dict[int, float] = {}
         self.rows: list[Row] = []
         self.latest: dict[str, Row] = {}
-        self._pending: dict[tuple[str, int], TtiEstimate] = {}
+        self._pairs = {family: EstimatePairs() for family in families}
         self._t0 = None
         self._last_truth_ns = None
         self._last_truth_wall_s = math.inf
         self._next_print = PRINT_EVERY_S
-        self.create_subscription(EngagementTruth, "/tti/truth", self._on_truth, qos.profile("truth"))
+        self._pending: list[int] = []  # row stamps waiting for every estimator to reach them
+        self.create_subscription(EngagementTruth, topics.TRUTH, self._on_truth, qos.profile("truth"))
         for family in families:
-            self.create_subscription(TtiEstimate, f"/tti/{family}/estimate",
-                                     lambda m, f=family: self._on_estimate(f, m), qos.profile("estimates"))
-            self.create_subscription(TtiConfidence, f"/tti/{family}/confidence",
-                                     lambda m, f=family: self._on_confidence(f, m), qos.profile("estimates"))
+            for cls, topic in ((TtiEstimate, topics.estimate(family)), (TtiConfidence, topics.confidence(family))):
+                self.create_subscription(cls, topic, lambda m, f=family: self._on_half(f, m), qos.profile("estimates"))
         widths = "".join(f"{LABELS[f]:>22}" for f in families)
         print(f"{'t [s]':>7}{'true TTI':>10}{widths}   (TTI [90 % interval] in s)", flush=True)
 
@@ -103,14 +109,13 @@ class Monitor(Node):
         return (all(f in self.latest and self.latest[f].stamp_s >= behind for f in self.families)
                 or time.monotonic() - self._last_truth_wall_s > GIVE_UP_S)
 
-    def _on_estimate(self, family: str, msg: TtiEstimate) -> None:
-        self._pending[(family, stamp_to_ns(msg.header.stamp))] = msg
-
-    def _on_confidence(self, family: str, msg: TtiConfidence) -> None:
+    def _on_half(self, family: str, msg: TtiEstimate | TtiConfidence) -> None:
+        """An estimate or its confidence, whichever arrives first (tti_ros.pairing): a row once both are in."""
         stamp = stamp_to_ns(msg.header.stamp)
-        est = self._pending.pop((family, stamp), None)
-        if est is None:
+        pair = self._pairs[family].add(stamp, msg)
+        if pair is None:
             return
+        est, msg = pair
         row = Row(stamp * 1e-9, family, est.method, est.valid, est.status, est.tti_s, msg.interval_lower_s,
                   msg.interval_upper_s, msg.interval_level, math.nan)  # the truth: completed_rows
         self.rows.append(row)
@@ -118,7 +123,18 @@ class Monitor(Node):
         elapsed_s = (stamp - self._t0) * 1e-9 if self._t0 is not None else -1.0
         if elapsed_s >= self._next_print and stamp in self.truth:
             self._next_print = (math.floor(elapsed_s / PRINT_EVERY_S + 1e-9) + 1) * PRINT_EVERY_S
-            self._print_row(stamp)
+            self._pending.append(stamp)
+        self.print_rows()
+
+    def print_rows(self, everything: bool = False) -> None:
+        """Print the waiting rows that every estimator has reached (everything: all of them)."""
+        while self._pending and (everything or all(
+                f in self.latest and self.latest[f].stamp_s * 1e9 >= self._pending[0] - 1 for f in self.families)):
+            self._print_row(self._pending.pop(0))
+
+    def _latest_up_to(self, family: str, at_s: float) -> Row | None:
+        return max((r for r in self.rows if r.family == family and r.stamp_s <= at_s + 1e-9),
+                   key=lambda r: r.stamp_s, default=None)
 
     def completed_rows(self) -> list[Row]:
         """The rows, each with the truth at its stamp: an estimate can be taken before the truth of
@@ -130,7 +146,7 @@ class Monitor(Node):
 
     def _print_row(self, stamp: int) -> None:
         at_s = stamp * 1e-9
-        cells = "".join(f"{format_estimate(self.latest.get(f), at_s):>22}" for f in self.families)
+        cells = "".join(f"{format_estimate(self._latest_up_to(f, at_s), at_s):>22}" for f in self.families)
         print(f"{(stamp - self._t0) * 1e-9:7.1f}{self.truth[stamp]:10.2f}{cells}", flush=True)
 
 
@@ -227,19 +243,30 @@ def plot(rows: list[Row], families: list[str], path: str, title: str) -> None:
 def main(args=None) -> int:
     parser = argument_parser("demo", __doc__.splitlines()[0], ",".join(REAL_TIME_ESTIMATORS), processes=False)
     parser.add_argument("--out", default="", help="output directory (default bags/demo/<date-time>)")
-    opts = parser.parse_args(sys.argv[1:] if args is None else args)
+    parser.add_argument("--monitor", action="store_true",
+                        help="only the monitor: the nodes run elsewhere (tti_bringup/launch/demo.launch.py)")
+    opts = parser.parse_args(remove_ros_args(sys.argv)[1:] if args is None else args)
+    namespace = checked_namespace("demo", opts.namespace)
     scenario = resolve_scenario(opts.scenario, parse_overrides(opts.set))
-    families = selected_estimators(opts.estimators)  # each publishes on /tti/<name>/...
+    families = selected_estimators(opts.estimators)  # each publishes on tti/<name>/...
     out = opts.out or os.path.join("bags", "demo", time.strftime("%Y%m%d-%H%M%S"))
-    os.makedirs(out, exist_ok=bool(opts.out))
     bag = os.path.join(out, "bag")
-    specs = node_specs(scenario, opts.fast, bag, families, processes=False)
+    if not opts.monitor:  # with --monitor a launch file's recorder may have made it already
+        check_new_directory("--out (its bag/)", bag, "demo")
+    os.makedirs(out, exist_ok=True)
     monitors: list[Monitor] = []
-    make_monitor = lambda: monitors.append(Monitor(families)) or monitors[-1]  # noqa: E731
+    monitor_kwargs = {"namespace": namespace} if namespace != "/" else {}
+    make_monitor = lambda: monitors.append(Monitor(families, **monitor_kwargs)) or monitors[-1]  # noqa: E731
     print(f"demo: {scenario.intensity_mw_sr:g} mW/sr closing at {scenario.velocity_mps:g} m/s from "
           f"{scenario.start_range_m_effective:g} m, atmosphere {scenario.atmosphere or 'explicit'}, "
           f"{'as fast as possible' if opts.fast else 'real time'}", flush=True)
-    code = run_composed(specs, extra_nodes=[make_monitor])
+    if opts.monitor:  # the nodes are someone else's: the ROS arguments (a launch file's) name and place the monitor
+        code = run(make_monitor)
+    else:
+        code = run_composed(node_specs(scenario, opts.fast, bag, families, processes=False, namespace=namespace),
+                            extra_nodes=[make_monitor], namespace=namespace)
+    if monitors:
+        monitors[0].print_rows(everything=True)
     rows = monitors[0].completed_rows() if monitors else []
     if not rows:
         print("demo: no estimates arrived", file=sys.stderr)

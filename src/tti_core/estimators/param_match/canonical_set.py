@@ -21,14 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from tti_core.estimators.likelihood import P_FLOOR
+
 #: Grid of thesis 3.2: table 3.1 atmospheres, 200..1100 m/s and 100..4500 m, both step 25.
 ATMOSPHERES = np.arange(1, 28, dtype=np.int16)
 VELOCITIES_MPS = np.arange(200.0, 1100.0 + 1.0, 25.0)
 RANGES_M = np.arange(100.0, 4500.0 + 1.0, 25.0)
-
-#: Floor of the multinomial shapes p = h / sum h before the log (an empty bin is impossible,
-#: not infinitely penalised; far below any physical ring fraction).
-P_FLOOR = 1e-12
 
 
 @dataclass(frozen=True)
@@ -189,6 +187,33 @@ def stale_reason(path, settings: BuildSettings = BuildSettings()) -> str:
     if BuildSettings.from_json(stored_settings) != settings:
         return f"{path} was built with other settings ({stored_settings})"
     return ""
+
+
+def check_set_path(name: str, path) -> str:
+    """path if a canonical set can be read or built there, else ValueError saying why: '' (the
+    default), a set file (a stale one is rebuilt in place), or a new file in an existing
+    directory. A directory, a file that is not a set (never overwritten) or a missing directory
+    is refused, before a build of a minute starts."""
+    if not path:
+        return path
+    where = Path(path).expanduser()
+    if where.is_dir():
+        raise ValueError(f"{name} = {str(path)!r} is a directory: give the set's file, e.g. {where / 'canonical_set.npz'}")
+    if where.exists():
+        try:
+            with np.load(where, allow_pickle=False) as data:
+                missing = {"means_per_mw_sr", "physics_hash", "settings"} - set(data.files)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{name} = {str(path)!r} is not a canonical set ({exc}): it is not overwritten; "
+                             "give another path or remove it") from None
+        if missing:
+            raise ValueError(f"{name} = {str(path)!r} is not a canonical set (no {', '.join(sorted(missing))}): "
+                             "it is not overwritten; give another path or remove it")
+    elif not where.parent.is_dir():
+        raise ValueError(f"{name} = {str(path)!r}: the directory {where.parent} does not exist")
+    elif not os.access(where.parent, os.W_OK):
+        raise ValueError(f"{name} = {str(path)!r}: the directory {where.parent} is not writable (the set is built there)")
+    return path
 
 
 _LOADED: dict[Path, CanonicalSet] = {}
