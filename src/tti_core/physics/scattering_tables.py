@@ -46,7 +46,7 @@ KERNEL_PATH = DATA_DIR / "scattering_kernel.npz"
 PRESETS_PATH = DATA_DIR / "preset_tables.npz"
 KERNEL_FORMAT = 3
 DEFAULT_SEED = 1996  # the thesis year [design]
-DEFAULT_PACKETS = 60_000
+DEFAULT_PACKETS = 230_000
 RAYLEIGH_FRACTIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
 #: a = k_abs / k_s at which the kernel keeps the reweighted tallies: 0, then x sqrt(2) steps to 72
 #: (the accepted atmospheres reach a of about 35: ozone 300 ppb in the clearest air).
