@@ -73,9 +73,9 @@ BAD = [
     (HEADER + GOOD.replace(",1\n", ",1.5\n"), "row 1 (line 2), column seed: seed = 1.5 is not an integer"),
     (HEADER + GOOD.replace("2000,500", "9000,1000"), "row 1 (line 2), column range_m: range_m = 9000 with"),
     (HEADER + GOOD + GOOD, "row 2 (line 3), column case: label 'a' already used in row 1"),
-    (HEADER.replace("atmosphere", "ozone_ppb,visibility_km,arena") + "a,4500,1000,50,40,2,rural,0,0,10,1\n",
-     "row 1 (line 2), column range_m: range_m = 4500 with velocity_mps = 1000 puts the window's start at 6500 m: "
-     "accepted up to 604"),
+    (HEADER.replace("atmosphere", "ozone_ppb,visibility_km,arena") + "a,4500,3000,50,40,2,rural,0,0,10,1\n",
+     "row 1 (line 2), column range_m: range_m = 4500 with velocity_mps = 3000 puts the window's start at 10500 m: "
+     "accepted up to 9500 m in this atmosphere"),  # V 2 km is V at the surface: at 1.5 km the table reaches 9.5 km
     (HEADER + GOOD.replace("\n", ",7\n"), "row 1 (line 2), column seed: the row has more fields"),
     (HEADER.replace("atmosphere", "ozone_ppb,visibility_km,arena") + "a,2000,500,50,40,23,jungle,0,0,10,1\n",
      "row 1 (line 2), column arena: arena = 'jungle' is not accepted"),

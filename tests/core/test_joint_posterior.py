@@ -37,7 +37,9 @@ def test_widened_lattices_hold_each_point_once_and_match_a_fine_grid(monkeypatch
     from tti_core.estimators.joint.model import default_model
 
     model = default_model()
-    d = draw_fast(stream_means(signal_model(preset(5)), 5.0, 250.0, 3000.0), 2, seed=5)
+    # a dim source at 1 km: a posterior the coarse lattice does not resolve (on the physics of issue 21;
+    # 5 mW/sr at 3 km had one before), whose lattice is widened twice
+    d = draw_fast(stream_means(signal_model(preset(5)), 2.0, 250.0, 1000.0), 2, seed=5)
     mode, counts, _ = stream_cells(d.rings[1], d.window[1], model.n_bins)
     score, lattices, scorings, in_lattices = jp._score, jp._local_lattices, [], []
 

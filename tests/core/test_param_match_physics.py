@@ -122,13 +122,15 @@ def test_a_source_brighter_than_the_intensity_prior_is_matched_on_its_shapes_and
 
 
 def test_the_intensity_prior_removes_the_aliases_that_need_a_far_brighter_source(cset):
-    """ATM 5, 250 m/s, 2000 m, 50 mW/sr: on the ring shapes alone, high-ozone atmospheres near
-    4400 m (ATM 18, 9: a source near 10 W/sr) hold about a fifth of the posterior; with the
-    window's total at an intensity inside the prior, none."""
+    """ATM 20 (40 ppb, V 5 km, maritime), 250 m/s, 2000 m, 50 mW/sr: on the ring shapes alone
+    about a fifth of the posterior lies on entries whose total needs a source beyond the prior's
+    5 W/sr; with the window's total at an intensity inside the prior, none. (Before issue 21's
+    physics ATM 5 showed it, with high-ozone aliases near 4400 m; the order-7 filter's deeper
+    ozone penalty took those away: 0 of its mass is beyond the prior now.)"""
     rng = np.random.default_rng(35)
     beyond = {False: 0.0, True: 0.0}
     for _ in range(10):
-        counts = rng.poisson(PhysicsCell(5, 250.0, 2000.0).mean_window()).reshape(60).astype(float)
+        counts = rng.poisson(PhysicsCell(20, 250.0, 2000.0).mean_window()).reshape(60).astype(float)
         for with_intensity in beyond:
             keep, scores, _ = _entries_with_mass(cset, counts, with_intensity)
             weights = np.exp(scores - scores.max())
@@ -138,39 +140,40 @@ def test_the_intensity_prior_removes_the_aliases_that_need_a_far_brighter_source
 
 
 #: Per cell label: (bias s, rms s, sd of the squared error s^2) of each variant and the Poisson
-#: 90 % interval's coverage, from run_physics_cell(cset, cell, runs=REFERENCE_RUNS, seed=1000).
+#: 90 % interval's coverage, from run_physics_cell(cset, cell, runs=REFERENCE_RUNS, seed=1000)
+#: (bench/param_match_references.py prints them; redrawn on issue 21's physics).
 REFERENCE_RUNS = 2000
 PHYSICS_REFERENCES = {
     "ATM 5, 500 m/s, 1000 m, 50 mW/sr": {
-        "thesis": (0.00010, 0.01413, 0.00068), "thesis_exhaustive": (0.00010, 0.01413, 0.00068),
-        "poisson": (-0.00041, 0.01301, 0.00024), "coverage": 0.9070},
+        "thesis": (-0.00013, 0.02588, 0.00603), "thesis_exhaustive": (0.00243, 0.03939, 0.01252),
+        "poisson": (0.0002, 0.01752, 0.00353), "coverage": 0.9160},
     "ATM 5, 500 m/s, 2000 m, 50 mW/sr": {
-        "thesis": (0.19688, 0.65842, 1.29055), "thesis_exhaustive": (0.18731, 0.57305, 0.91443),
-        "poisson": (0.25602, 0.42185, 0.32697), "coverage": 0.9380},
+        "thesis": (0.03173, 0.25979, 0.55404), "thesis_exhaustive": (0.0993, 0.46476, 0.39398),
+        "poisson": (0.21041, 0.3814, 0.21988), "coverage": 0.9270},
     "ATM 5, 250 m/s, 1000 m, 50 mW/sr": {
-        "thesis": (2.26848, 2.38910, 2.12596), "thesis_exhaustive": (0.00007, 0.02689, 0.01987),
-        "poisson": (0.00055, 0.03246, 0.00292), "coverage": 0.9115},
+        "thesis": (0.11091, 0.2958, 0.43874), "thesis_exhaustive": (0.00352, 0.06424, 0.03431),
+        "poisson": (0.00034, 0.03687, 0.00421), "coverage": 0.9145},
     "ATM 5, 250 m/s, 2000 m, 50 mW/sr": {
-        "thesis": (2.11538, 3.06506, 9.65575), "thesis_exhaustive": (0.68772, 1.64669, 5.82551),
-        "poisson": (0.86613, 1.15044, 1.55976), "coverage": 0.8965},
+        "thesis": (0.73073, 2.07049, 15.03037), "thesis_exhaustive": (0.31122, 0.98371, 1.96843),
+        "poisson": (0.51358, 0.7869, 0.90736), "coverage": 0.9570},
     "ATM 5, 250 m/s, 1500 m, 50 mW/sr": {
-        "thesis": (1.87087, 2.60405, 6.55079), "thesis_exhaustive": (0.16663, 0.67703, 2.17456),
-        "poisson": (0.22707, 0.50133, 0.86918), "coverage": 0.9435},
+        "thesis": (0.62054, 1.4813, 7.49269), "thesis_exhaustive": (0.10434, 0.36023, 0.41576),
+        "poisson": (0.11362, 0.27299, 0.21739), "coverage": 0.9445},
     "ATM 5, 250 m/s, 3000 m, 50 mW/sr": {
-        "thesis": (0.60239, 1.77109, 6.06651), "thesis_exhaustive": (0.92457, 2.18744, 7.46237),
-        "poisson": (1.02672, 1.66119, 3.26201), "coverage": 0.9375},
+        "thesis": (0.34968, 2.02373, 12.02041), "thesis_exhaustive": (-0.50059, 2.51333, 11.04829),
+        "poisson": (0.09148, 1.41021, 3.59956), "coverage": 0.9640},
     "ATM 5, 750 m/s, 1500 m, 50 mW/sr": {
-        "thesis": (0.00728, 0.09578, 0.11684), "thesis_exhaustive": (0.00728, 0.09578, 0.11684),
-        "poisson": (0.00128, 0.03253, 0.01548), "coverage": 0.9145},
+        "thesis": (0.00387, 0.07691, 0.04027), "thesis_exhaustive": (0.02037, 0.13014, 0.05634),
+        "poisson": (0.02186, 0.07187, 0.02285), "coverage": 0.9250},
     "ATM 5, 750 m/s, 3000 m, 50 mW/sr": {
-        "thesis": (0.16398, 0.64685, 0.70197), "thesis_exhaustive": (0.16172, 0.72844, 0.72460),
-        "poisson": (0.34871, 0.45854, 0.22016), "coverage": 0.9370},
+        "thesis": (-0.06247, 0.83594, 1.64133), "thesis_exhaustive": (-0.11535, 0.75354, 1.26805),
+        "poisson": (0.09188, 0.46255, 0.50935), "coverage": 0.9565},
     "ATM 5, 512.3 m/s, 2012.7 m, 50 mW/sr": {
-        "thesis": (0.21835, 0.68925, 1.32464), "thesis_exhaustive": (0.18585, 0.57216, 0.94235),
-        "poisson": (0.22166, 0.37460, 0.27186), "coverage": 0.9465},
+        "thesis": (0.03318, 0.32237, 0.83418), "thesis_exhaustive": (0.07022, 0.47765, 0.39499),
+        "poisson": (0.21176, 0.38715, 0.22834), "coverage": 0.9105},
     "O3 25 ppb, V 14 km, rural, 500 m/s, 2000 m, 50 mW/sr": {
-        "thesis": (1.28180, 1.30350, 0.31584), "thesis_exhaustive": (0.82693, 1.16918, 0.61032),
-        "poisson": (0.97904, 1.15395, 0.62787), "coverage": 0.2510},
+        "thesis": (0.34614, 0.73891, 0.82283), "thesis_exhaustive": (0.26138, 0.62311, 0.74783),
+        "poisson": (0.37486, 0.63412, 0.64609), "coverage": 0.8265},
 }
 #: A representative cut for the default run: near and far at 500 m/s, the low-velocity cell
 #: with the most posterior mass on other atmospheres, and the atmosphere between presets.
@@ -179,20 +182,22 @@ QUICK_CELLS = ["ATM 5, 500 m/s, 1000 m, 50 mW/sr", "ATM 5, 500 m/s, 2000 m, 50 m
 
 
 def check_physics_cell(cset, label: str, runs: int, seed: int):
-    """Each variant against its reference; Poisson paired against the thesis searches.
+    """Each variant against its reference; Poisson paired against the thesis searches where its
+    reference has it ahead.
 
-    Against the exhaustive search only where the reference has Poisson ahead: at 250 m/s and
-    1000 m the truth is a grid node, which the exhaustive search returns exactly on most draws
-    (rms 0.027 s against the posterior mean's 0.032 s), an advantage no truth off the grid gives.
+    On issue 21's physics coarse-to-fine is ahead in rms at two cells: 500 m/s, 2000 m (0.26 s
+    against the posterior mean's 0.38 s, whose intervals cover 92.7 %) and 512.3 m/s, 2012.7 m
+    (0.32 against 0.39 s); Poisson is ahead of both searches at the other eight. The references
+    (bench/param_match_references.py) say which, and each run is held to them.
     """
     cell = next(c for c in PHYSICS_CELLS if c.label == label)
     runs_ = run_physics_cell(cset, cell, runs, seed)
     reference = PHYSICS_REFERENCES[label]
     for variant in ("thesis", "thesis_exhaustive", "poisson"):
         assert_matches_reference(runs_, variant, *reference[variant])
-    assert_poisson_no_worse(runs_, "thesis")  # paired squared errors against the thesis's search
-    if reference["poisson"][1] <= reference["thesis_exhaustive"][1]:
-        assert_poisson_no_worse(runs_, "thesis_exhaustive")  # and against its exhaustive reference
+    for rival in ("thesis", "thesis_exhaustive"):
+        if reference["poisson"][1] <= reference[rival][1]:
+            assert_poisson_no_worse(runs_, rival)  # paired squared errors against the thesis's searches
     assert_coverage(runs_, reference["coverage"], REFERENCE_RUNS)
 
 
