@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 8700000000
+    nanoseconds: 8690000000
   starting_time:
-    nanoseconds_since_epoch: 1000010000000
-  message_count: 2731
+    nanoseconds_since_epoch: 1000020000000
+  message_count: 2900
   topics_with_message_count:
   - topic_metadata:
       name: /tti/curve_fit/confidence
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/curve_fit/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/curve_fit_thesis/confidence
       type: tti_msgs/msg/TtiConfidence
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/curve_fit_thesis/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/fusion/confidence
       type: tti_msgs/msg/TtiConfidence
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/fusion/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -138,7 +138,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/fusion_presets/confidence
       type: tti_msgs/msg/TtiConfidence
@@ -160,7 +160,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/fusion_presets/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/param_match/confidence
       type: tti_msgs/msg/TtiConfidence
@@ -204,7 +204,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/param_match/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -226,7 +226,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/param_match_presets/confidence
       type: tti_msgs/msg/TtiConfidence
@@ -248,7 +248,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/param_match_presets/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -270,7 +270,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/param_match_thesis/confidence
       type: tti_msgs/msg/TtiConfidence
@@ -292,7 +292,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/param_match_thesis/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -314,7 +314,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/track/confidence
       type: tti_msgs/msg/TtiConfidence
@@ -336,7 +336,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/track/estimate
       type: tti_msgs/msg/TtiEstimate
@@ -358,7 +358,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
-    message_count: 57
+    message_count: 67
   - topic_metadata:
       name: /tti/truth
       type: tti_msgs/msg/EngagementTruth
@@ -402,7 +402,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_eb0663017c3d615f34add6a10bfd2cf90fe56e04ba59d25bf2ab63aa64229dde
-    message_count: 77
+    message_count: 86
   - topic_metadata:
       name: /uv/window
       type: tti_msgs/msg/RingSums
@@ -432,9 +432,9 @@ rosbag2_bagfile_information:
   files:
   - path: ring_level_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1000010000000
+      nanoseconds_since_epoch: 1000020000000
     duration:
-      nanoseconds: 8700000000
-    message_count: 2731
+      nanoseconds: 8690000000
+    message_count: 2900
   custom_data: null
   ros_distro: jazzy
