@@ -16,7 +16,9 @@ from tti_bringup.pipeline import ESTIMATORS, REAL_TIME_ESTIMATORS  # noqa: E402
 from tti_ros.bagio import read_bag  # noqa: E402
 
 pytestmark = pytest.mark.ros
-N_WINDOWS = 57  # the default engagement (871 frames; the source is found at frame 61): an estimate a ring bin once 20 are held
+#: The default engagement: 871 frames, the source above the noise from frame 1 (frame 61 before issue 21's
+#: aerosol profile halved the haze at 1.5 km), 86 ring bins: an estimate a bin once 20 are held
+N_WINDOWS = 67
 
 
 def counted_losses(bag) -> dict[str, int]:
@@ -33,8 +35,8 @@ def counted_losses(bag) -> dict[str, int]:
 #: Real time is slow-marked: its nodes share one executor at the frames' own pace, and on a
 #: loaded machine the ring node can fall more than its queue (3 s of frames) behind and lose
 #: frames. What real time promises is then that no estimate is missing silently: a family with
-#: fewer than 63 estimates has a loss counted on /diagnostics (in the bag) by the ring node or by
-#: its own node. --fast waits for the nodes: nothing can drop, all 63 arrive.
+#: fewer than N_WINDOWS estimates has a loss counted on /diagnostics (in the bag) by the ring node or by
+#: its own node. --fast waits for the nodes: nothing can drop, all arrive.
 @pytest.mark.parametrize("speed", [["--fast"], pytest.param([], marks=pytest.mark.slow)], ids=["fast", "real_time"])
 def test_demo_writes_every_estimate_with_its_truth(tmp_path, speed):
     out = tmp_path / "demo"
