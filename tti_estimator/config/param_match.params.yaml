@@ -17,8 +17,9 @@
     every_window: false
     # continuous: AOA grid its models are built on (0: boresight whatever the AOA) [deg]; [0, 45]
     aoa_grid_deg: 2.0
-    # canonical set file (empty: $TTI_CACHE_DIR or ~/.cache/tti_core); built there if missing or
-    # stale (a file that is not a set, a directory or a missing directory is refused)
+    # the preset methods (poisson, thesis, thesis_exhaustive): canonical set file (empty:
+    # $TTI_CACHE_DIR or ~/.cache/tti_core); built there if missing or stale (a file that is not a
+    # set, a directory or a missing directory is refused)
     canonical_set_path: ''
     # 10 Hz bins per window (the canonical set's, thesis 3.1.3) [bins]; [20, 20]
     window_length: 20

@@ -7,6 +7,7 @@ footprint), so a model built at boresight misstates an off-boresight window's un
 So the node keeps models on a grid of AOA cells (AoaCell) and builds each on a thread as soon
 as a ring bin reports a new cell (ModelCache): a build takes 0.35 to 0.55 s (0.8 s for the
 first in a process; bench/fusion_aoa_probe.py), and a source's first window needs 2 s of bins.
+AoaFollower is the nodes' side of it: the cell followed from the AOA each input reports.
 """
 from __future__ import annotations
 
@@ -53,6 +54,26 @@ class AoaCell:
         # more than half a step from the centre on an axis: the nearest grid point is another cell
         self.cell = (wrap_deg(g * math.floor(azimuth_deg / g + 0.5)), g * math.floor(elevation_deg / g + 0.5))
         return True
+
+
+class AoaFollower:
+    """For a node (self.diag, self.get_logger) whose models follow the AOA its inputs report:
+    self.aoa, its AoaCell."""
+
+    aoa: AoaCell
+
+    def follow_aoa(self, azimuth_rad: float, elevation_rad: float) -> bool:
+        """Move to the AOA's cell (a log line and /diagnostics' model_aoa_deg say so); whether it
+        moved. A bad AOA is counted (bad_aoa) and the cell stays."""
+        try:
+            moved = self.aoa.observe(math.degrees(azimuth_rad), math.degrees(elevation_rad))
+        except ValueError as err:
+            self.diag.problem("bad_aoa", f"an input's {err}: the model stays at the AOA cell ({self.aoa.label}) deg")
+            return False
+        if moved:
+            self.get_logger().info(f"AOA cell now ({self.aoa.label}) deg")
+            self.diag.values["model_aoa_deg"] = self.aoa.label
+        return moved
 
 
 class ModelCache:

@@ -23,6 +23,7 @@ from concurrent.futures.process import BrokenProcessPool
 from functools import partial
 
 from tti_ros.diagnostics import ERROR
+from tti_ros.parameters import Param
 from tti_estimator import worker_process
 
 MAX_WAITING = 600  # windows (a minute of 10 Hz bins)
@@ -51,8 +52,10 @@ class EstimatorWorker:
         """Whether a window is being estimated or waits (a composed run's drain waits for it)."""
         return self._busy or bool(self._waiting) or bool(self._done)
 
-    def submit(self, key, rings, window, preset_prior_mass: float, aoa_cell: tuple[float, float]) -> None:
-        """Queue a window (its key comes back with its estimate)."""
+    def submit(self, key, call: Callable, aoa_cell: tuple[float, float]) -> None:
+        """Queue a window: call, the method's library function with the window's data bound (a
+        picklable functools.partial), is called with the model of aoa_cell in the worker (its key
+        comes back with its estimate)."""
         if self.every_window:
             if len(self._waiting) >= MAX_WAITING:
                 self._waiting.popleft()
@@ -60,7 +63,7 @@ class EstimatorWorker:
         elif self._waiting:
             self._waiting.clear()
             self.node.diag.counters["windows_superseded"] += 1
-        self._waiting.append((key, (self.method, rings, window, preset_prior_mass, *aoa_cell)))
+        self._waiting.append((key, (self.method, call, *aoa_cell)))
         if not self._busy:
             self._send_next()
 
@@ -128,3 +131,11 @@ EVERY_WINDOW_PARAM_DESCRIPTION = (
     "estimates arrive late if the worker falls behind) instead of the newest whenever the worker is "
     "free (real time: an estimate is at most about one estimate's time late; the windows skipped are "
     "counted on /diagnostics as windows_superseded)")
+
+
+def worker_params(methods: str) -> list[Param]:
+    """The every_window and aoa_grid_deg parameters of a window node whose `methods` (e.g.
+    'continuous') run in the worker, on the model of the AOA cell."""
+    return [Param("every_window", False, f"{methods}: " + EVERY_WINDOW_PARAM_DESCRIPTION),
+            Param("aoa_grid_deg", 2.0, f"{methods}: AOA grid its models are built on (0: boresight whatever the AOA)",
+                  "deg", low=0.0, high=45.0)]

@@ -26,8 +26,8 @@ centre), and builds a new cell's model on a thread as soon as its first ring bin
 """
 from __future__ import annotations
 
-import math
 import time
+from functools import partial
 
 from rclpy.node import Node
 
@@ -45,7 +45,7 @@ from tti_ros.diagnostics import Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
 from tti_estimator.estimator_worker import EVERY_WINDOW_PARAM_DESCRIPTION, EstimatorWorker, WorkerHost
-from tti_estimator.aoa_models import AoaCell, ModelCache
+from tti_estimator.aoa_models import AoaCell, AoaFollower, ModelCache
 from tti_estimator.window_node import estimate_publishers, publish_estimate
 
 METHODS = (joint_continuous.METHOD, joint_poisson.METHOD, joint_exact.METHOD)
@@ -66,7 +66,7 @@ PARAMS = [
 ]
 
 
-class FusionNode(WorkerHost, Node):
+class FusionNode(WorkerHost, AoaFollower, Node):
     """Ring bins and window frames in; joint estimates out."""
 
     def __init__(self, **node_kwargs):
@@ -77,6 +77,10 @@ class FusionNode(WorkerHost, Node):
         self.diag.values["model_aoa_deg"] = self.aoa.label
         self.worker = (EstimatorWorker(self, self.p.method, self.publish, every_window=self.p.every_window)
                        if self.p.method != joint_poisson.METHOD else None)
+        self._worker_estimate = joint_continuous.estimate_joint_continuous  # with the windows bound, in the worker
+        if self.p.method == joint_exact.METHOD:
+            self._worker_estimate = partial(joint_exact.estimate_joint_continuous,
+                                            preset_prior_mass=self.p.preset_prior_mass)
         self.models = ModelCache(_joint_model) if self.worker is None else None
         if self.models is not None:
             self.models.prepare(self.aoa.cell)
@@ -109,7 +113,7 @@ class FusionNode(WorkerHost, Node):
             due = self.pair.add_frame(item.last_frame_index, item.stamp_ns, duration_ns, int(item.sums[0]))
         for window in due:
             if self.worker is not None:
-                self.worker.submit(window, window.rings, window.window, self.p.preset_prior_mass, self.aoa.cell)
+                self.worker.submit(window, partial(self._worker_estimate, window.rings, window.window), self.aoa.cell)
             else:
                 start = time.process_time()
                 est = joint_poisson.estimate_joint(window.rings, window.window, self.models.get(self.aoa.cell))
@@ -117,16 +121,8 @@ class FusionNode(WorkerHost, Node):
 
     def _follow_aoa(self, azimuth_rad: float, elevation_rad: float) -> None:
         """Move to the ring bin's AOA cell, and start building its model if it is new."""
-        try:
-            moved = self.aoa.observe(math.degrees(azimuth_rad), math.degrees(elevation_rad))
-        except ValueError as err:
-            self.diag.problem("bad_aoa", f"a ring bin's {err}: the model stays at the AOA cell ({self.aoa.label}) deg")
-            return
-        if moved:
-            self.get_logger().info(f"AOA cell now ({self.aoa.label}) deg")
-            self.diag.values["model_aoa_deg"] = self.aoa.label
-            if self.models is not None:
-                self.models.prepare(self.aoa.cell)
+        if self.follow_aoa(azimuth_rad, elevation_rad) and self.models is not None:
+            self.models.prepare(self.aoa.cell)
 
     def publish(self, window: JointWindow, est) -> None:
         """Publish one window's estimate, stamped at the window's end."""

@@ -15,23 +15,23 @@ and the node, exit 0) once at start-up.
 """
 from __future__ import annotations
 
-import numpy as np
+from functools import partial
 
-import math
+import numpy as np
 
 from tti_core.estimate import TtiEstimate
 from tti_core.estimators.param_match import continuous as pm_continuous
-from tti_core.estimators.param_match.canonical_set import BuildSettings, check_set_path, load_canonical_set
+from tti_core.estimators.param_match.canonical_set import BuildSettings
 from tti_core.estimators.param_match.dispatch import ESTIMATORS
 from tti_core.streams.annuli import RING_OUTER_RADII_DEG
-from tti_msgs.msg import RingSums
 from tti_ros.conversions import RingBin
-from tti_ros.node_main import interruptible, run
+from tti_ros.node_main import run
 from tti_ros.parameters import Param
 from tti_ros.topics import RINGS
 from tti_estimator.aoa_models import AoaCell
-from tti_estimator.estimator_worker import EVERY_WINDOW_PARAM_DESCRIPTION, EstimatorWorker, WorkerHost
-from tti_estimator.window_node import WindowEstimatorNode, publish_estimate
+from tti_estimator.canonical_set_param import canonical_set_param, load_node_set
+from tti_estimator.estimator_worker import EstimatorWorker, worker_params
+from tti_estimator.window_node import WindowEstimatorNode
 
 CONTINUOUS = pm_continuous.METHOD.split("/", 1)[1]
 #: method parameter values: "param_match/<value>" names the estimator (the thesis's final form,
@@ -42,58 +42,32 @@ PARAMS = [
     Param("method", CONTINUOUS, "continuous: the atmosphere continuous, marginalized (improved, in a worker "
           "process); poisson: multinomial likelihood with posterior over the 27 presets; thesis: eq. 3.8 dot "
           "product, coarse-to-fine search (3.4); thesis_exhaustive: eq. 3.8, every entry", choices=METHODS),
-    Param("every_window", False, "continuous: " + EVERY_WINDOW_PARAM_DESCRIPTION),
-    Param("aoa_grid_deg", 2.0, "continuous: AOA grid its models are built on (0: boresight whatever the AOA)",
-          "deg", low=0.0, high=45.0),
-    Param("canonical_set_path", "", "canonical set file (empty: $TTI_CACHE_DIR or ~/.cache/tti_core); "
-          "built there if missing or stale (a file that is not a set, a directory or a missing directory is refused)",
-          check=lambda v: check_set_path("canonical_set_path", v)),
+    *worker_params(CONTINUOUS),
+    canonical_set_param("the preset methods (poisson, thesis, thesis_exhaustive)"),
     Param("window_length", BuildSettings().n_bins, "10 Hz bins per window (the canonical set's, thesis 3.1.3)",
           "bins", low=BuildSettings().n_bins, high=BuildSettings().n_bins),
 ]
 
 
-class ParamMatchNode(WorkerHost, WindowEstimatorNode):
+class ParamMatchNode(WindowEstimatorNode):
     """Match each full window of ring bins against the canonical set."""
 
     def __init__(self, **node_kwargs):
         super().__init__("param_match", "param_match", RINGS, n_rings=3, params=PARAMS, **node_kwargs)
-        self.aoa = AoaCell(self.p.aoa_grid_deg)
-        self.worker, self.cset = None, None
+        self.cset = None
         if self.p.method == CONTINUOUS:
-            self.worker = EstimatorWorker(self, self.method_name, self._publish_result,
+            self.aoa = AoaCell(self.p.aoa_grid_deg)
+            self.worker = EstimatorWorker(self, self.method_name, self.publish_result,
                                          every_window=self.p.every_window)
             self.get_logger().info(f"method {self.p.method}, in a worker process; models on an AOA grid of "
                                    f"{self.p.aoa_grid_deg:g} deg")
             return
-        with interruptible():  # a build takes 35 to 90 s: Ctrl-C ends it at once
-            self.cset = load_canonical_set(self.p.canonical_set_path or None)
+        self.cset = load_node_set(self, self.p.canonical_set_path)
         self.match = ESTIMATORS[self.method_name]
-        self.get_logger().info(f"method {self.p.method}; canonical set {self.cset.n_entries} entries "
-                               f"(physics {self.cset.physics_hash})")
+        self.get_logger().info(f"method {self.p.method}")
 
-    def _on_sums(self, msg: RingSums) -> None:
-        if self.worker is not None and msg.status == RingSums.STATUS_OK:
-            try:
-                if self.aoa.observe(math.degrees(msg.aoa_azimuth_rad), math.degrees(msg.aoa_elevation_rad)):
-                    self.diag.values["model_aoa_deg"] = self.aoa.label
-            except ValueError as err:
-                self.diag.problem("bad_aoa", f"a ring bin's {err}: the model stays at the AOA cell ({self.aoa.label}) deg")
-        super()._on_sums(msg)
-
-    def _publish(self, item: RingBin) -> None:
-        if self.worker is None or any(self._saturated):
-            super()._publish(item)
-            return
-        key = (item.stamp_ns, self.window.start_stamp_ns, len(self.window))
-        self.worker.submit(key, self.window.values(), None, 0.0, self.aoa.cell)
-
-    def _publish_result(self, key, est: TtiEstimate) -> None:
-        publish_estimate(self, est, *key)
-
-    def destroy_node(self) -> None:
-        self.stop_worker()
-        super().destroy_node()
+    def worker_call(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float):
+        return partial(pm_continuous.estimate_continuous, sums)
 
     @property
     def method_name(self) -> str:

@@ -6,12 +6,14 @@ a stamp that goes backwards (a replay loop) resets it, with one log line and a /
 warning (DESIGN 9). Malformed messages (tti_ros.conversions.msg_to_ring_bin: sizes, stamps, durations,
 counts, and ring radii other than the model's) are counted by kind and skipped. Estimates are stamped with the
 window's last frame; an estimate is published whether valid or not, its status saying which.
+A method too slow for the executor's thread runs in an EstimatorWorker (the subclass sets
+self.worker, and self.aoa: the AOA cell its model follows, from the AOA each input reports).
 """
 from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 from rclpy.node import Node
@@ -24,16 +26,20 @@ from tti_ros import qos, topics
 from tti_ros.conversions import ARRAY_FRAME_ID, BadMessage, RingBin, estimate_to_msgs, msg_to_ring_bin
 from tti_ros.diagnostics import Diagnostics
 from tti_ros.parameters import Param, declare_parameters
+from tti_estimator.aoa_models import AoaCell, AoaFollower
+from tti_estimator.estimator_worker import WorkerHost
 
 COMMON_PARAMS = [
     Param("qos_reliability", "reliable", "reliability of the input subscription", choices=tuple(qos.RELIABILITY)),
 ]
 
 
-class WindowEstimatorNode(Node, ABC):
+class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
     """Subscribe input_topic, keep a window of `self.p.window_length` items, publish
     tti/<family>/{estimate,confidence} in the input's frame_id. Subclasses declare window_length
-    among their params."""
+    among their params; those that set self.worker give worker_call."""
+
+    aoa: AoaCell | None = None  # followed when set
 
     def __init__(self, name: str, family: str, input_topic: str, n_rings: int, params: Sequence[Param],
                  **node_kwargs):
@@ -85,6 +91,8 @@ class WindowEstimatorNode(Node, ABC):
             self.window.clear()
             self.diag.problem("no_source", f"sums with status {item.status} (no source or incomplete); window reset")
             return
+        if self.aoa is not None:
+            self.follow_aoa(item.azimuth_rad, item.elevation_rad)
         verdict = self.window.push(item.first_frame_index, item.last_frame_index, item.stamp_ns, item.duration_ns,
                                    item.sums)
         if verdict is not Push.APPENDED:
@@ -94,14 +102,36 @@ class WindowEstimatorNode(Node, ABC):
         if self.window.full and self.due(item):
             self._publish(item)
 
+    def worker_call(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> Callable:
+        """The worker's call on a full window (as estimate's arguments): the method's library
+        function with the window's data bound, to be called with model=."""
+        raise NotImplementedError(f"{type(self).__name__} runs no method in a worker")
+
     def _publish(self, item: RingBin) -> None:
+        key = (item.stamp_ns, self.window.start_stamp_ns, len(self.window))
         start = time.process_time()
         if any(self._saturated):
             est = invalid(self.method_name, Status.SATURATED, "saturated pixels in the window: counts biased low")
+        elif self.worker is not None:
+            args = self.window.values(), self.window.stamps_ns(), item.integration_time_s
+            self.worker.submit(key, self.worker_call(*args), self.aoa.cell if self.aoa else (0.0, 0.0))
+            return
         else:
             est = self.estimate(self.window.values(), self.window.stamps_ns(), item.integration_time_s)
-        est = est.with_compute_time(time.process_time() - start)
-        publish_estimate(self, est, item.stamp_ns, self.window.start_stamp_ns, len(self.window))
+        self.publish_result(key, est.with_compute_time(time.process_time() - start))
+
+    def publish_result(self, key: tuple[int, int, int], est: TtiEstimate) -> None:
+        """Publish the estimate of the window key = (last stamp, first stamp, items) [ns, ns, count]."""
+        publish_estimate(self, est, *key)
+
+    def destroy_node(self) -> None:
+        self.stop_worker()
+        super().destroy_node()
+
+
+def window_times_s(stamps_ns: np.ndarray) -> np.ndarray:
+    """A window's stamps [ns] as times [s] from its last one (the fitters' t_s)."""
+    return (stamps_ns - stamps_ns[-1]) * 1e-9
 
 
 def estimate_publishers(node, family: str):

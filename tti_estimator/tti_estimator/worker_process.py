@@ -2,7 +2,7 @@
 thread (estimator_worker): no ROS in it.
 
 The continuous-atmosphere estimators take tens of milliseconds a window (joint/continuous,
-param_match/continuous) to about a second (joint/continuous_exact), most of it Python around
+param_match/continuous, curve_fit/continuous) to about a second (joint/continuous_exact), most of it Python around
 small numpy calls. On a thread of the node's process they would hold the GIL and starve the
 executor (measured: the real-time demo's joint/poisson published 26 of its 63 windows beside
 joint/continuous_exact on a thread). One spawned process (a second core) estimates the windows
@@ -15,7 +15,10 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Callable
 
+from tti_core.estimate import TtiEstimate
+from tti_core.estimators.curve_fit import continuous as cf_continuous
 from tti_core.estimators.joint import continuous as joint_continuous
 from tti_core.estimators.joint import continuous_exact as joint_exact
 from tti_core.estimators.param_match import continuous as pm_continuous
@@ -23,7 +26,7 @@ from tti_core.streams.continuous_model import continuous_stream_model
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # the node's to handle
 PARENT_POLL_S = 1.0  # how often the process checks that the node that started it is alive
-METHODS = (joint_continuous.METHOD, pm_continuous.METHOD, joint_exact.METHOD)
+METHODS = (joint_continuous.METHOD, pm_continuous.METHOD, cf_continuous.METHOD, joint_exact.METHOD)
 
 
 def start(method: str) -> None:
@@ -54,17 +57,12 @@ def _model(method: str, azimuth_deg: float, elevation_deg: float):
     return continuous_stream_model(azimuth_deg, elevation_deg)
 
 
-def estimate(method: str, rings, window, preset_prior_mass: float, azimuth_deg: float = 0.0,
-             elevation_deg: float = 0.0):
-    """method on one window (ring sums and window frames, either may be None; param_match/continuous
-    takes the rings) with the model of the AOA cell (deg); its compute time is the process's CPU
-    time, as the nodes report theirs."""
+def estimate(method: str, call: Callable[..., TtiEstimate], azimuth_deg: float = 0.0, elevation_deg: float = 0.0):
+    """One window's estimate: call(model=...) with the method's model of the AOA cell (deg), call
+    being the method's library function with the window's data bound (a functools.partial, e.g.
+    partial(estimate_continuous, rings)); its compute time is the process's CPU time, as the
+    nodes report theirs."""
     model = _model(method, azimuth_deg, elevation_deg)
     start_s = time.process_time()
-    if method == joint_exact.METHOD:
-        est = joint_exact.estimate_joint_continuous(rings, window, model, preset_prior_mass)
-    elif method == joint_continuous.METHOD:
-        est = joint_continuous.estimate_joint_continuous(rings, window, model)
-    else:
-        est = pm_continuous.estimate_continuous(rings, model)
+    est = call(model=model)
     return est.with_compute_time(time.process_time() - start_s)
