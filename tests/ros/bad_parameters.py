@@ -70,7 +70,13 @@ window_length:=20.0 qos_reliability:=best canonical_set_path:=5""".split()) + [
 CURVE_FIT = _p("curve_fit", *"""\
 method:= method:=x method:=Profile window_length:=9 window_length:=10001 window_length:=x
 publish_every_frames:=0 publish_every_frames:=10001 zeta:=0.4 zeta:=2.1 zeta:=.nan zeta:=1
-local_average_below:=-1.0 local_average_below:=.inf qos_reliability:=""".split())
+local_average_below:=-1.0 local_average_below:=.inf qos_reliability:= method:=Continuous every_window:=maybe
+aoa_grid_deg:=46.0 aoa_grid_deg:=-1.0 lag_frames:=0 lag_frames:=10001 canonical_set_path:=5""".split()) + [
+    ("curve_fit", ["--ros-args", "-p", "window_length:=150"], "window_length"),  # continuous takes 200
+    ("curve_fit", ["--ros-args", "-p", "method:=hybrid", "-p", "publish_every_frames:=15"], "publish_every_frames"),
+    ("curve_fit", ["--ros-args", "-p", "method:=hybrid", "-p", "canonical_set_path:={tmp}/a_directory"],
+     "canonical_set_path"),
+]
 
 FUSION = _p("fusion", *"""\
 method:= method:=joint method:=joint/thesis preset_prior_mass:=0.0 preset_prior_mass:=1.0 preset_prior_mass:=-0.1

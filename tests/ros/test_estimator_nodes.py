@@ -6,7 +6,7 @@ import pytest
 pytest.importorskip("rclpy")
 import rclpy  # noqa: E402
 
-from pipeline_tools import close, make_node  # noqa: E402
+from pipeline_tools import close, make_node, run_node  # noqa: E402
 from rostools import ros_context, spin_until  # noqa: E402
 from samples import T0_NS, bins_msgs, both_streams, window_msgs  # noqa: E402
 from tti_core.estimators.curve_fit.profile import fit_profile  # noqa: E402
@@ -15,32 +15,10 @@ from tti_core.estimators.param_match.canonical_set import load_canonical_set  # 
 from tti_core.estimators.param_match.dispatch import ESTIMATORS  # noqa: E402
 from tti_estimator.curve_fit import CurveFitNode  # noqa: E402
 from tti_estimator.param_match import ParamMatchNode  # noqa: E402
-from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate  # noqa: E402
+from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
 from tti_ros.conversions import ns_to_stamp, stamp_to_ns  # noqa: E402
 
 pytestmark = pytest.mark.ros
-
-
-def run_node(node_cls, topic, family, msgs, expected_count, **params):
-    with ros_context() as ctx:
-        probe = rclpy.create_node("probe", context=ctx)
-        node = make_node(node_cls, ctx, **params)
-        pairs = {}
-        probe.create_subscription(TtiEstimate, f"/tti/{family}/estimate",
-                                  lambda m: pairs.setdefault(stamp_to_ns(m.header.stamp), [None, None]).__setitem__(0, m), 100)
-        probe.create_subscription(TtiConfidence, f"/tti/{family}/confidence",
-                                  lambda m: pairs.setdefault(stamp_to_ns(m.header.stamp), [None, None]).__setitem__(1, m), 100)
-        pub = probe.create_publisher(RingSums, topic, 1000)
-        nodes = [probe, node]
-        assert spin_until(lambda: pub.get_subscription_count() and node.est_pub.get_subscription_count()
-                          and node.conf_pub.get_subscription_count(), nodes)
-        queue = list(msgs)
-        probe.create_timer(0.0, lambda: pub.publish(queue.pop(0)) if queue else None)  # one per turn, like a live stream
-        complete = lambda: sum(e is not None and c is not None for e, c in pairs.values()) == expected_count  # noqa: E731
-        assert spin_until(complete, nodes, timeout_s=60), f"{len(pairs)} of {expected_count} estimates"
-        diag = dict(node.diag.counters)
-        close([node, probe])
-    return {k: v for k, v in sorted(pairs.items())}, diag
 
 
 @pytest.mark.parametrize("method", ["poisson", "thesis"])

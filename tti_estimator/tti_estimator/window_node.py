@@ -45,6 +45,7 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
                  **node_kwargs):
         super().__init__(name, **node_kwargs)
         self.p = declare_parameters(self, list(params) + COMMON_PARAMS)
+        self.check_params()
         self.family = family
         self.n_rings = n_rings
         window_length = self.p.window_length
@@ -59,6 +60,10 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
                                        event_callbacks=self.diag.subscription_events(input_topic))
         self.get_logger().info(f"{sub.topic_name} ({qos.describe(sums_qos)}) -> {self.est_pub.topic_name}, "
                                f"window of {window_length}")
+
+    def check_params(self) -> None:
+        """ParameterError (one line, exit 2) for a combination of parameters the node cannot use;
+        called before the node does anything."""
 
     @property
     @abstractmethod

@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 
 from tti_core.estimate import TtiEstimate
+from tti_core.estimators import atmosphere_marginal
 from tti_core.estimators.curve_fit import continuous as cf_continuous
 from tti_core.estimators.joint import continuous as joint_continuous
 from tti_core.estimators.joint import continuous_exact as joint_exact
@@ -27,17 +28,23 @@ from tti_core.streams.continuous_model import continuous_stream_model
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # the node's to handle
 PARENT_POLL_S = 1.0  # how often the process checks that the node that started it is alive
 METHODS = (joint_continuous.METHOD, pm_continuous.METHOD, cf_continuous.METHOD, joint_exact.METHOD)
+#: The atmosphere_marginal mode of the methods whose coarse lattice the process builds at start:
+#: about 5.7 s of CPU a mode (measured on the shared 2-core machine), which the first window would
+#: otherwise wait for (joint/continuous' other modes, for one stream alone, are built when needed).
+LATTICE_MODES = {pm_continuous.METHOD: "rings", cf_continuous.METHOD: "window", joint_continuous.METHOD: "joint"}
 
 
 def start(method: str) -> None:
     """The process's initializer: it ignores STOP_SIGNALS (a Ctrl-C reaches the whole process
     group; the node ends this process through the pool), ends itself if the node dies without
-    that (SIGKILL), and builds the method's boresight model. A Ctrl-C in the half second before
+    that (SIGKILL), and builds the method's boresight model and coarse lattice. A Ctrl-C in the half second before
     this runs ends the process with a traceback, and the node goes on to stop as asked."""
     for sig in STOP_SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
-    _model(method, 0.0, 0.0)
+    model = _model(method, 0.0, 0.0)
+    if method in LATTICE_MODES:
+        atmosphere_marginal.coarse_lattice(model, LATTICE_MODES[method])
 
 
 def _exit_with_parent(parent_pid: int) -> None:
