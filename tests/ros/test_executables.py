@@ -103,14 +103,17 @@ def _ignores_stop_signals(pid: int) -> bool:
     return ignored is not None and all(int(ignored, 16) >> (sig - 1) & 1 for sig in (signal.SIGINT, signal.SIGTERM))
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_fusion_exact_stops_cleanly_with_its_worker_process(sig):
-    """method joint/continuous_exact starts a worker process; once it is up, a stop signal to the whole
-    process group (as Ctrl-C sends) ends both, exit 0, no traceback."""
-    proc = spawn("tti_estimator", "fusion", "-p", "method:=joint/continuous_exact", start_new_session=True)
+@pytest.mark.parametrize("name, method, sig", [("fusion", "joint/continuous_exact", signal.SIGINT),
+                                               ("fusion", "joint/continuous_exact", signal.SIGTERM),
+                                               ("curve_fit", "continuous", signal.SIGINT)])
+def test_a_worker_method_stops_cleanly_with_its_worker_process(name, method, sig):
+    """fusion's joint/continuous_exact and curve_fit's continuous method start a worker process;
+    once it is up, a stop signal to the whole process group (as Ctrl-C sends) ends both, exit 0,
+    no traceback."""
+    proc = spawn("tti_estimator", name, "-p", f"method:={method}", start_new_session=True)
     with ros_context() as ctx:
         probe = rclpy.create_node("probe", context=ctx)
-        assert spin_until(lambda: "fusion" in probe.get_node_names() or proc.poll() is not None, [probe])
+        assert spin_until(lambda: name in probe.get_node_names() or proc.poll() is not None, [probe])
         assert spin_until(lambda: any(_is_worker(c) and _ignores_stop_signals(c) for c in _children(proc.pid))
                           or proc.poll() is not None, [probe])  # the worker is up (its initializer ran)
         probe.destroy_node()

@@ -71,7 +71,8 @@ def test_frame_id_is_a_parameter_carried_to_the_estimates():
         probe.create_subscription(TtiEstimate, "/pod1/tti/curve_fit/estimate",
                                   lambda m: got["estimate"].append(m.header.frame_id), 100)
         ns = {"context": ctx, "namespace": "/pod1"}
-        nodes = [probe, CurveFitNode(**ns), AoaRingsNode(**ns),
+        # every window: the curve_fit worker is still starting when the 2.5 s engagement ends
+        nodes = [probe, CurveFitNode(**ns, parameter_overrides=params(every_window=True)), AoaRingsNode(**ns),
                  UvImagerNode(**ns, parameter_overrides=params(**scenario.to_dict(), realtime=False,
                               frame_id="pod1/uv_array", sensor_frame_ids=sensors, wait_for_subscribers=2))]
         assert spin_nodes(nodes, lambda: nodes[-1].finished and len(got["estimate"]) >= 5, timeout_s=120)

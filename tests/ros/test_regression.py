@@ -78,22 +78,24 @@ def test_replay_reproduces_every_recorded_estimate(name):
 
 def test_a_perturbed_estimator_fails_the_regression(monkeypatch):
     """A bias of a tenth of each estimate's own standard error (5 x the tolerance) is caught in
-    the perturbed estimator, and only there."""
-    import tti_estimator.curve_fit as node_module
-    original = node_module.fit_profile
+    the perturbed estimator (param_match/poisson, on the executor's thread: a worker process's
+    estimator cannot be patched from here), and only there."""
+    from tti_core.estimators.param_match.dispatch import ESTIMATORS as MATCHERS
+    original = MATCHERS["param_match/poisson"]
 
     def biased(*args, **kwargs):
         fit = original(*args, **kwargs)
         return replace(fit, tti_s=fit.tti_s + (0.1 * fit.standard_error_s if math.isfinite(fit.standard_error_s) else 0.0))
 
-    monkeypatch.setattr(node_module, "fit_profile", biased)
+    monkeypatch.setitem(MATCHERS, "param_match/poisson", biased)
     bag = BAGS / "ring_level"
     want = recorded(bag)
     diffs = differences(want, replay(bag, *CASES["ring_level"]))
-    shifted = [k for k, m in want.items() if k[0] == "/tti/curve_fit/estimate" and m.valid
-               and math.isfinite(want[("/tti/curve_fit/confidence", k[1])].standard_error_s)]
+    topic = "/tti/param_match_presets/estimate"
+    shifted = [k for k, m in want.items() if k[0] == topic and m.valid
+               and math.isfinite(want[("/tti/param_match_presets/confidence", k[1])].standard_error_s)]
     assert len(shifted) >= 20
-    assert len(diffs) == len(shifted) and all(d.startswith("/tti/curve_fit/estimate") and "tti_s" in d for d in diffs)
+    assert len(diffs) == len(shifted) and all(d.startswith(topic) and "tti_s" in d for d in diffs)
 
 
 def _message(cls, **fields):

@@ -32,7 +32,8 @@ from tti_ros.pairing import EstimatePairs
 
 #: Column label of each estimator family in the live table.
 LABELS = {"param_match": "PM cont", "param_match_presets": "PM presets", "param_match_thesis": "PM thesis",
-          "curve_fit": "CF profile", "curve_fit_thesis": "CF thesis", "fusion": "joint cont",
+          "curve_fit": "CF cont", "curve_fit_thesis": "CF thesis", "curve_fit_hybrid": "CF hybrid",
+          "curve_fit_profile": "CF profile", "fusion": "joint cont",
           "fusion_presets": "joint presets", "fusion_exact": "joint exact", "track": "track"}
 PRINT_EVERY_S = 0.5
 #: The plot's interval band breaks where valid estimates are further apart than this (1.5 ring bins).
@@ -40,8 +41,11 @@ BAND_GAP_S = 0.15
 #: The run ends once every estimator's latest estimate is this close to the latest truth (one
 #: ring bin: the engagement may end inside a bin) ...
 CAUGHT_UP_S = 0.1 + 1e-6
-#: ... or this long (wall time) after the last truth arrived, if some estimator never catches up.
-GIVE_UP_S = 20.0
+#: ... or this long (wall time) after the last truth arrived, if some estimator never catches up:
+#: long enough for the estimator workers to start (each builds its model and coarse lattice,
+#: about 7 s of CPU): with 20 s, tests/ros/test_launch.py's 3 s --fast engagement (param_match
+#: and curve_fit continuous, a process each) once ended with no estimate at load average 5.
+GIVE_UP_S = 60.0
 
 
 @dataclass

@@ -36,7 +36,7 @@ ARGUMENTS = {
                  "record": ("", "record every project topic into this new bag directory ('' records nothing)")},
     "demo": {**_COMMON,
              "estimators": (",".join(REAL_TIME_ESTIMATORS), "comma list of estimators (add fusion_exact: "
-                            "joint/continuous_exact)"),
+                            "joint/continuous_exact; curve_fit_profile: eq. 4.12's profile likelihood)"),
              "out": ("", "output directory: bag/, estimates.csv, estimates.png (default bags/demo/<date-time>)")},
 }
 CHOICES = {"fast": ["true", "false"]}

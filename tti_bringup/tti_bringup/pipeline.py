@@ -74,7 +74,10 @@ def _variant(family: str, node: str, cls: str, method: str, name: str) -> NodeSp
 #: The estimators a pipeline can run. The improved variants publish on the DESIGN topics
 #: (tti/param_match/..., tti/curve_fit/..., tti/fusion/...: the atmosphere continuous), the
 #: preset-only ones on tti/<family>_presets/..., the thesis variants on tti/<family>_thesis/...;
-#: fusion_exact (joint/continuous_exact: about 1 s a window) on tti/fusion_exact/...
+#: curve_fit_hybrid (the thesis's proposal 5.5: its Newton-Raphson seeded by the canonical set)
+#: on tti/curve_fit_hybrid/..., curve_fit_profile (eq. 4.12's profile likelihood) on
+#: tti/curve_fit_profile/..., fusion_exact (joint/continuous_exact: about 1 s a window) on
+#: tti/fusion_exact/...
 ESTIMATORS = {
     "param_match": NodeSpec("tti_estimator", "param_match", "tti_estimator.param_match:ParamMatchNode",
                             "param_match", {"method": "continuous"}),
@@ -83,9 +86,13 @@ ESTIMATORS = {
     "param_match_thesis": _variant("param_match", "param_match", "tti_estimator.param_match:ParamMatchNode",
                                    "thesis", "param_match_thesis"),
     "curve_fit": NodeSpec("tti_estimator", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "curve_fit",
-                          {"method": "profile"}),
+                          {"method": "continuous"}),
     "curve_fit_thesis": _variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "thesis",
                                  "curve_fit_thesis"),
+    "curve_fit_hybrid": _variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "hybrid",
+                                 "curve_fit_hybrid"),
+    "curve_fit_profile": _variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "profile",
+                                  "curve_fit_profile"),
     "fusion": NodeSpec("tti_estimator", "fusion", "tti_estimator.fusion:FusionNode", "fusion",
                        {"method": "joint/continuous"}),
     "fusion_presets": _variant("fusion", "fusion", "tti_estimator.fusion:FusionNode", "joint/poisson",
@@ -94,14 +101,17 @@ ESTIMATORS = {
                              "fusion_exact"),
     "track": NodeSpec("tti_estimator", "tracker", "tti_estimator.tracker:TrackerNode", "tracker"),
 }
-#: The demo's and the reference bags' default estimators: fusion_exact (about a second a window)
-#: would make a --fast run or a replay last about a second a window.
-REAL_TIME_ESTIMATORS = [name for name in ESTIMATORS if name != "fusion_exact"]
+#: Selectable with --estimators, not run by default: fusion_exact (about a second a window) would
+#: make a --fast run or a replay last about a second a window; curve_fit_profile is the improved
+#: fit that curve_fit's continuous method replaced as the node's default.
+OPTIONAL_ESTIMATORS = ("curve_fit_profile", "fusion_exact")
+#: The demo's and the reference bags' default estimators.
+REAL_TIME_ESTIMATORS = [name for name in ESTIMATORS if name not in OPTIONAL_ESTIMATORS]
 # Each estimator name is also its topic family: it publishes tti/<name>/estimate and /confidence.
 
 
 #: The nodes whose estimators may run in a worker process (the every_window parameter).
-WORKER_NODES = ("param_match", "fusion")
+WORKER_NODES = ("param_match", "curve_fit", "fusion")
 
 
 def every_window(spec: NodeSpec) -> NodeSpec:

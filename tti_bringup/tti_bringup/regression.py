@@ -23,7 +23,8 @@ against its own uncertainty, does not move. So a replayed message matches a reco
 
 Where sigma is not finite (no interval, a one-sided one), floats must agree to ROUNDING_REL.
 
-The continuous-atmosphere estimators (QUADRATURE_METHODS) are reproducible only to their
+The continuous-atmosphere estimators (QUADRATURE_METHODS: curve_fit/continuous is the same
+marginalizer as the other two, on the window stream) are reproducible only to their
 quadrature's precision: which arena peaks are kept, where a ridge ends and whether the coarse
 lattice resolves the posterior are discrete choices that a last-digit difference can flip.
 Measured between numpy 2.x and Ubuntu 24.04's 1.26.4 / scipy 1.11.4 on the reference bags: a
@@ -48,7 +49,7 @@ ITERATIONS_MIN = 2
 ROUNDING_REL = 1e-6
 #: Not compared: CPU time differs on every run.
 IGNORED = frozenset({"compute_time_s"})
-QUADRATURE_METHODS = frozenset({"param_match/continuous", "joint/continuous"})
+QUADRATURE_METHODS = frozenset({"param_match/continuous", "joint/continuous", "curve_fit/continuous"})
 QUADRATURE_SIGMA_FRACTION = 1.0
 QUADRATURE_CONFIDENCE_ABS = 0.1
 QUADRATURE_COST_REL = 0.005
