@@ -27,7 +27,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from tti_core.estimators.curve_fit.continuous import fit_continuous  # noqa: E402
-from tti_core.estimators.curve_fit.hybrid import fit_hybrid  # noqa: E402
+from tti_core.estimators.hybrid import fit_hybrid  # noqa: E402
 from tti_core.estimators.curve_fit.profile import fit_profile  # noqa: E402
 from tti_core.estimators.curve_fit.thesis import fit_thesis  # noqa: E402
 from tti_core.estimators.param_match.canonical_set import load_canonical_set  # noqa: E402
