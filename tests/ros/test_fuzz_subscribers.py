@@ -105,7 +105,7 @@ def test_aoa_rings_survives_any_frame():
 
 def test_curve_fit_survives_any_sums_and_still_estimates():
     with ros_context() as ctx:
-        node = make_node(CurveFitNode, ctx, window_length=20, publish_every_frames=10)
+        node = make_node(CurveFitNode, ctx, method="profile", window_length=20, publish_every_frames=10)
 
         @FUZZ
         @given(ring_sums(1))
@@ -132,6 +132,7 @@ NODES = {
     "aoa_rings": (AoaRingsNode, {}, {"/uv/frame": "frame"}),
     "param_match": (ParamMatchNode, {"method": "poisson"}, {"/uv/rings": "rings"}),
     "curve_fit": (CurveFitNode, {"method": "profile"}, {"/uv/window": "window"}),
+    "curve_fit_hybrid": (CurveFitNode, {"method": "hybrid"}, {"/uv/window": "window", "/uv/rings": "rings"}),
     "fusion": (FusionNode, {"method": "joint/poisson"}, {"/uv/rings": "rings", "/uv/window": "window"}),
     "tracker": (TrackerNode, {}, {"/tti/fusion/estimate": "estimate", "/tti/fusion/confidence": "confidence",
                                   "/uv/window": "window"}),
@@ -179,7 +180,7 @@ def good_data(name: str):
         msgs, _ = samples.window_msgs()
         return [("/uv/window", m) for m in msgs], samples.T0_NS + 200 * 10**7
     msgs, _, _ = samples.both_streams()
-    if name == "fusion":
+    if name in ("fusion", "curve_fit_hybrid"):
         return msgs, samples.T0_NS + 200 * 10**7
     pairs = [m for k in range(40) for m in fuzz_messages.good_pair(k)]
     return [(f"/tti/fusion/{'estimate' if i % 2 == 0 else 'confidence'}", m) for i, m in enumerate(pairs)], None
