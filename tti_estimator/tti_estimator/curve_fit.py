@@ -140,10 +140,9 @@ class CurveFitNode(WindowEstimatorNode):
         window = (key, self.window.values()[:, 0], self.window.stamps_ns(), item.integration_time_s)
         self._fit_hybrid(self.rings.add_window(item.last_frame_index, window))
 
-    def _on_sums(self, msg: RingSums) -> None:
-        super()._on_sums(msg)
+    def item_added(self, item: RingBin) -> None:
         if self.rings is not None:  # windows whose ring bins are lag_frames late are given up
-            self._fit_hybrid(self.rings.window_stream_at(int(msg.last_frame_index)))
+            self._fit_hybrid(self.rings.window_stream_at(item.last_frame_index))
 
     def _on_rings(self, msg: RingSums) -> None:
         try:

@@ -61,6 +61,9 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
         self.get_logger().info(f"{sub.topic_name} ({qos.describe(sums_qos)}) -> {self.est_pub.topic_name}, "
                                f"window of {window_length}")
 
+    def item_added(self, item: RingBin) -> None:
+        """A checked item joined the window (before its window, if due, is estimated)."""
+
     def check_params(self) -> None:
         """ParameterError (one line, exit 2) for a combination of parameters the node cannot use;
         called before the node does anything."""
@@ -104,6 +107,7 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
             self._saturated.clear()
             self.diag.problem("window_reset", f"window reset at frame {item.first_frame_index}: {verdict.value}")
         self._saturated = (self._saturated + [item.saturated])[-self.window.length:]
+        self.item_added(item)
         if self.window.full and self.due(item):
             self._publish(item)
 
