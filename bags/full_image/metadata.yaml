@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 2990000000
+    nanoseconds: 2980000000
   starting_time:
-    nanoseconds_since_epoch: 1000010000000
-  message_count: 1106
+    nanoseconds_since_epoch: 1000020000000
+  message_count: 1128
   topics_with_message_count:
   - topic_metadata:
       name: /tti/curve_fit/confidence
@@ -31,6 +31,50 @@ rosbag2_bagfile_information:
     message_count: 11
   - topic_metadata:
       name: /tti/curve_fit/estimate
+      type: tti_msgs/msg/TtiEstimate
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_a644d0fed2e121cecb8a4aa811e0a64862ace74c01b8f590065ea4a01109d764
+    message_count: 11
+  - topic_metadata:
+      name: /tti/curve_fit_hybrid/confidence
+      type: tti_msgs/msg/TtiConfidence
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_c0d51f463c5fc4879671d3f37aca89a6b7d60fc7fdf9f057568c6eae062be36c
+    message_count: 11
+  - topic_metadata:
+      name: /tti/curve_fit_hybrid/estimate
       type: tti_msgs/msg/TtiEstimate
       serialization_format: cdr
       offered_qos_profiles:
@@ -454,9 +498,9 @@ rosbag2_bagfile_information:
   files:
   - path: full_image_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1000010000000
+      nanoseconds_since_epoch: 1000020000000
     duration:
-      nanoseconds: 2990000000
-    message_count: 1106
+      nanoseconds: 2980000000
+    message_count: 1128
   custom_data: null
   ros_distro: jazzy
