@@ -135,3 +135,24 @@ def test_nbytes_counts_the_matchers_memo_views():
     cset.memo("array", lambda: np.zeros(10))
     cset.memo("tuple", lambda: (np.zeros(5, dtype=np.float32), np.zeros((2, 3)), 7))
     assert cset.nbytes == base + 80 + 20 + 48
+
+
+
+def test_two_saves_of_one_set_at_once_both_succeed(tmp_path, monkeypatch):
+    # Campaign workers that both found the set missing build and save it at the same time. Here the
+    # second save runs whole while the first is between writing its aside file and renaming it (with
+    # one shared aside name the first rename then found its file gone): both succeed, the set is whole.
+    path = tmp_path / "canonical_set.npz"
+    small = CanonicalSet(np.ones((1, 1, 1, 20, 3)), [5], [500.0], [2000.0], TOY_HASH)
+    write, nested = np.savez_compressed, []
+
+    def write_then_let_another_save(file, **arrays):
+        write(file, **arrays)
+        if not nested:
+            nested.append(file)
+            small.save(path)
+
+    monkeypatch.setattr(np, "savez_compressed", write_then_let_another_save)
+    small.save(path)
+    assert nested and CanonicalSet.read(path).n_entries == 1
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no aside file left

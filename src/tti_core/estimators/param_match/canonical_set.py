@@ -14,6 +14,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
@@ -110,10 +111,13 @@ class CanonicalSet:
         return self._memo[key]
 
     def save(self, path) -> Path:
-        """Write a compressed npz (written aside, then renamed, so a reader never sees half)."""
+        """Write a compressed npz (written aside, then renamed, so a reader never sees half). The
+        aside file is this process's own: campaign workers that find the set missing build it at
+        once, and with one shared name the second rename found its file gone (tti-eval's error)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(path.name + ".partial.npz")
+        handle, partial = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".partial.npz")
+        os.close(handle)
         np.savez_compressed(partial, means_per_mw_sr=self.means.reshape(self.grid_shape + self.vector_shape),
                             atmospheres=self.atmospheres, velocities_mps=self.velocities_mps,
                             ranges_m=self.ranges_m, physics_hash=np.array(self.physics_hash),
