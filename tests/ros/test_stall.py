@@ -41,7 +41,10 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
     procs = {
         "record": spawn("tti_bringup", "record", "-p", f"output:={bag}",
                         "-p", "topics:=[/uv/window,/diagnostics,/tti/param_match/estimate]"),
-        "param_match": spawn("tti_estimator", "param_match"),
+        # every window in order: the claim is in stamp time, and the live policy (the newest window when
+        # the worker is free) skips the burst of windows a resumed ring node sends (4.3 s of data once,
+        # on the compat lane at load)
+        "param_match": spawn("tti_estimator", "param_match", "-p", "every_window:=true"),
         "aoa_rings": spawn("tti_estimator", "aoa_rings"),
     }
     windows, estimates, missed_live, reporting = {}, [], [0], set()
