@@ -15,11 +15,9 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "core"))
-from param_match_mc import PHYSICS_CELLS, run_physics_cell  # noqa: E402
+from param_match_mc import PHYSICS_CELLS, reference, run_physics_cell  # noqa: E402
 
 from tti_core.estimators.param_match.canonical_set import load_canonical_set  # noqa: E402
 
@@ -27,11 +25,10 @@ RUNS, SEED = 2000, 1000
 VARIANTS = ("thesis", "thesis_exhaustive", "poisson")
 
 
-def reference(index: int) -> tuple[str, dict]:
+def cell_references(index: int) -> tuple[str, dict]:
     cell = PHYSICS_CELLS[index]
     runs = run_physics_cell(load_canonical_set(), cell, RUNS, SEED)
-    out = {v: (round(runs.bias(v), 5), round(runs.rms(v), 5), round(float(np.std(runs.errors[v] ** 2, ddof=1)), 5))
-           for v in VARIANTS}
+    out = {v: tuple(round(x, 5) for x in reference(runs, v)) for v in VARIANTS}
     out["coverage"] = round(float(runs.covered.mean()), 4)
     return cell.label, out
 
@@ -42,7 +39,7 @@ def main() -> int:
     args = parser.parse_args()
     load_canonical_set(progress=True)  # built once, before the workers read it
     with ProcessPoolExecutor(args.jobs) as pool:
-        refs = dict(pool.map(reference, range(len(PHYSICS_CELLS))))
+        refs = dict(pool.map(cell_references, range(len(PHYSICS_CELLS))))
     (ROOT / "bench" / "results" / "param_match_references.json").write_text(json.dumps(refs, indent=1) + "\n")
     print("PHYSICS_REFERENCES = {")
     for label, r in refs.items():

@@ -42,44 +42,35 @@ TAU_ENGAGED = 6.2
 FULL_GRID_MISS = "kernel beyond tau 6.2 (bench/results/kernel_checks.json)"
 
 
-def _closure_ok(arrays, tau_max):
+def depths(miss: str):
+    """The two depth ranges a target is held over: where engagements reach, and the whole grid."""
+    return pytest.mark.parametrize("tau_max", [
+        pytest.param(TAU_ENGAGED, id="where_engagements_reach"),
+        pytest.param(np.inf, id="every_depth", marks=pytest.mark.xfail(strict=True, reason=FULL_GRID_MISS + miss))])
+
+
+@depths(": closure 1.0287 for pure Rayleigh at tau 8.29")
+def test_kernel_conserves_net_flux(kernel_arrays, tau_max):
     # Without absorption every photon crosses every sphere once, net: (E_dir + scattered net flux) tau^2 = 1
     # for each medium at every tau (issue 21: within 2 %). The diffusion remainder carries what the walk
     # no longer follows, so no path is missing.
-    tau = arrays["tau"]
+    tau = kernel_arrays["tau"]
     keep = tau <= tau_max
-    total = kernel_checks.closure(arrays)[:, keep]
+    total = kernel_checks.closure(kernel_arrays)[:, keep]
     assert np.all(np.abs(total - 1) < 0.02), np.round(total, 3)
-    assert np.all(np.abs(total - 1) < 5 * arrays["net_flux_stderr"][:, keep] * tau[keep]**2 + 0.005)  # as precise as it says
+    assert np.all(np.abs(total - 1) < 5 * kernel_arrays["net_flux_stderr"][:, keep] * tau[keep]**2 + 0.005)  # as precise as it says
 
 
-def test_kernel_conserves_net_flux_where_engagements_reach(kernel_arrays):
-    _closure_ok(kernel_arrays, TAU_ENGAGED)
-
-
-@pytest.mark.xfail(strict=True, reason=FULL_GRID_MISS + ": closure 1.0287 for pure Rayleigh at tau 8.29")
-def test_kernel_conserves_net_flux_at_every_depth(kernel_arrays):
-    _closure_ok(kernel_arrays, np.inf)
-
-
-def _smooth_within_errors(arrays, tau_max):
+@depths(": at tau 8.3 and 11.1 z rms 1.7 and 2.2, max |z| 7.0")
+def test_kernel_nodes_lie_on_smooth_curves_within_their_errors(kernel_arrays, tau_max):
     # kernel_checks.smoothness_z: every interior node's Monte Carlo part against the smooth curve through
     # its neighbours, in combined errors. With honest errors z is standard normal, so of the ~6000 nodes
     # 0.27 % lie beyond 3 by chance and none beyond the family-wise bound (Bonferroni at 1 %: 4.9).
-    interior_tau = arrays["tau"][2:-2]
-    z = kernel_checks.smoothness_z(arrays)[:, :, interior_tau <= tau_max].ravel()
+    interior_tau = kernel_arrays["tau"][2:-2]
+    z = kernel_checks.smoothness_z(kernel_arrays)[:, :, interior_tau <= tau_max].ravel()
     bound = stats.norm.isf(0.005 / z.size)
     assert np.mean(np.abs(z) > 3) < 0.01 and np.abs(z).max() < bound, (np.mean(np.abs(z) > 3), np.abs(z).max())
     assert 0.7 < np.sqrt(np.mean(z**2)) < 1.3  # the errors are neither too small nor too large
-
-
-def test_kernel_nodes_lie_on_smooth_curves_where_engagements_reach(kernel_arrays):
-    _smooth_within_errors(kernel_arrays, TAU_ENGAGED)
-
-
-@pytest.mark.xfail(strict=True, reason=FULL_GRID_MISS + ": at tau 8.3 and 11.1 z rms 1.7 and 2.2, max |z| 7.0")
-def test_kernel_nodes_lie_on_smooth_curves_at_every_depth(kernel_arrays):
-    _smooth_within_errors(kernel_arrays, np.inf)
 
 
 def _region_values(flux, masks):
