@@ -36,6 +36,12 @@ def frames_missed(status_values) -> int:
     return int({kv.key: kv.value for kv in status_values}.get("frames_missed", 0))
 
 
+def resumed_stamp_ns(windows: dict[int, int]) -> int:
+    """The stamp of the first window past the last lost frame (windows: last frame index -> stamp)."""
+    lost_last = max(set(range(N_FRAMES)) - set(windows), default=-1)
+    return min(stamp for index, stamp in windows.items() if index > lost_last)
+
+
 def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
     bag = tmp_path / "stall"
     procs = {
@@ -47,7 +53,7 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         "param_match": spawn("tti_estimator", "param_match", "-p", "every_window:=true"),
         "aoa_rings": spawn("tti_estimator", "aoa_rings"),
     }
-    windows, estimates, missed_live, reporting = {}, [], [0], set()
+    windows, estimates, invalid_estimates, missed_live, reporting = {}, [], [], [0], set()
     with ros_context() as ctx:
         node = rclpy.create_node("stall_monitor", context=ctx)
         executor = SingleThreadedExecutor(context=ctx)
@@ -55,7 +61,8 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         node.create_subscription(RingSums, "/uv/window",
                                  lambda m: windows.__setitem__(m.last_frame_index, stamp_to_ns(m.header.stamp)), 2000)
         node.create_subscription(TtiEstimate, "/tti/param_match/estimate",
-                                 lambda m: estimates.append(stamp_to_ns(m.header.stamp)) if m.valid else None, 200)
+                                 lambda m: (estimates if m.valid else invalid_estimates).append(
+                                     (stamp_to_ns(m.header.stamp), m.status, m.message)), 200)
         def on_diagnostics(msg):
             for status in msg.status:
                 reporting.add(status.name.rsplit("/", 1)[-1])
@@ -83,7 +90,11 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         procs["aoa_rings"].send_signal(signal.SIGCONT)
         assert spin_for(60, lambda: procs["uv_imager"].poll() is not None)
         assert spin_for(20, lambda: max(windows, default=-1) == N_FRAMES - 1 and missed_live[0] > 0)
-        spin_for(2.0)  # the last estimates and the next /diagnostics
+        # every_window queues the resumed burst, so the worker may finish it seconds after the last
+        # window (on the compat lane at load, not within 2 s): wait for a valid estimate past the gap,
+        # then for the next /diagnostics
+        spin_for(60, lambda: any(t >= resumed_stamp_ns(windows) for t, _, _ in estimates))
+        spin_for(2.0)
         executor.shutdown()
         node.destroy_node()
     codes = {name: stop(proc, signal.SIGINT)[0] for name, proc in procs.items()}
@@ -98,8 +109,8 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
     recorded_windows = sum(1 for _ in read_bag(bag, ["/uv/window"]))
     assert recorded_windows == len(windows)
 
-    resumed_ns = min(stamp for index, stamp in windows.items() if index > lost[-1])
-    after = [t for t in estimates if t >= resumed_ns]
-    assert after, "no estimate after the stall"
+    resumed_ns = resumed_stamp_ns(windows)
+    after = sorted(t for t, _, _ in estimates if t >= resumed_ns)
+    assert after, f"no valid estimate after the stall; invalid ones: {[e for e in invalid_estimates if e[0] >= resumed_ns]}"
     assert (after[0] - resumed_ns) * 1e-9 <= WINDOW_S + BIN_S + 1e-6, \
         f"estimates resumed {(after[0] - resumed_ns) * 1e-9:.2f} s of data after the gap"
