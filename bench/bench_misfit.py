@@ -30,10 +30,17 @@ Clean windows off the presets (the offgrid set, --offgrid cases x 2 repetitions)
 between and beyond the presets, off-boresight AOAs, off-grid ranges and velocities; outside the
 presets' prior, so a MISFIT there is the model's limit showing, reported beside the false alarms.
 
+Clean windows from the continuous estimators' own prior (the world set, --world cases x 4
+repetitions: atmospheres over the whole prior box, AOAs over the sphere, each case on the model
+of its AOA cell as the nodes use it): the continuous estimators' false alarms where their prior
+holds, not only on the presets.
+
 Reported per kind: the share MISFIT (detected by the test), and the share still usable (a valid
-status, or STREAM_FAULT: one stream's estimate, which the tracker fuses). joint/continuous (about
-1 s a window, more on bad data) runs on the first --continuous clean windows and on
---continuous-bad of each bad kind.
+status, or STREAM_FAULT: one stream's estimate, which the tracker fuses). The real-time continuous
+estimators (param_match/continuous, joint/continuous, curve_fit/continuous: about 0.1 s a window)
+run on the first --continuous clean windows and on --continuous-bad of each bad kind;
+joint/continuous_exact (about 1 s a window, more on bad data) on the first --exact clean windows and
+--exact-bad of each bad kind.
 """
 import os
 
@@ -53,9 +60,10 @@ from scipy.stats import beta  # noqa: E402
 from tti_core.estimate import Status  # noqa: E402
 from tti_core.estimators.joint.poisson import stream_cells  # noqa: E402
 from tti_core.estimators.curve_fit.profile import fit_profile  # noqa: E402
-from tti_core.estimators.likelihood import GROWTH_PRECISION, MISFIT_P, PRESET_PRECISION, fit_p_value  # noqa: E402
+from tti_core.estimators.likelihood import CONTINUOUS_PRECISION, GROWTH_PRECISION, MISFIT_P, PRESET_PRECISION, \
+    fit_p_value  # noqa: E402
 from tti_core.estimators.param_match.canonical_set import RANGES_M, VELOCITIES_MPS, load_canonical_set  # noqa: E402
-from tti_core.evaluation.cases import offgrid_set, thesis_set  # noqa: E402
+from tti_core.evaluation.cases import offgrid_set, thesis_set, world_set  # noqa: E402
 from tti_core.evaluation.estimators import ESTIMATORS  # noqa: E402
 from tti_core.evaluation.runner import case_draws, case_means  # noqa: E402
 from tti_core.evaluation.sampling import draw_fast  # noqa: E402
@@ -71,9 +79,12 @@ from bench_results import machine, write  # noqa: E402
 
 #: estimator key -> (the data its test sees, the fitted parameters and precision its check_fit call names)
 TESTED = {"pm-poisson": ("rings", 4, PRESET_PRECISION), "cf-profile": ("window", 3, GROWTH_PRECISION),
-          "joint": ("both", 4, PRESET_PRECISION), "joint-cont": ("both", 6, PRESET_PRECISION)}
+          "joint": ("both", 4, PRESET_PRECISION), "pm-cont": ("rings", 6, CONTINUOUS_PRECISION),
+          "joint-cont": ("both", 6, CONTINUOUS_PRECISION), "cf-cont": ("window", 6, CONTINUOUS_PRECISION),
+          "joint-cont-exact": ("both", 6, PRESET_PRECISION)}
 PRESET_ARENAS = ("rural", "desert", "maritime")
 FAST = ("pm-poisson", "cf-profile", "joint")
+CONTINUOUS = ("pm-cont", "joint-cont", "cf-cont")
 BAD_KINDS = ("1e15", "1e15 random", "random counts", "stuck", "saturated", "second source")
 MID_BIN, MID_FRAME = 10, 100
 
@@ -86,6 +97,13 @@ def tested_counts(key: str, draws, k: int) -> np.ndarray:
     if stream == "window":
         return draws.window[k]
     return stream_cells(draws.rings[k], draws.window[k])[1]
+
+
+def tally_first(key: str, draws, reps: int, limit: int, into: dict) -> None:
+    """tally() on as many of the reps repetitions as keep into's windows within limit."""
+    n = min(reps, limit - into.get("windows", 0))
+    if n > 0:
+        tally(key, draws, n, into)
 
 
 def upper_95(hits: int, n: int) -> float:
@@ -173,8 +191,15 @@ def main() -> int:
     parser.add_argument("--cases", type=int, default=2000, help="thesis cases of the clean windows")
     parser.add_argument("--reps", type=int, default=5, help="repetitions of each clean case")
     parser.add_argument("--bad", type=int, default=1000, help="windows of each bad kind")
-    parser.add_argument("--continuous", type=int, default=500, help="clean windows for joint/continuous")
-    parser.add_argument("--continuous-bad", type=int, default=25, help="windows of each bad kind for joint/continuous")
+    parser.add_argument("--continuous", type=int, default=3000,
+                        help="clean thesis-set windows for each real-time continuous estimator (3000: a rate "
+                             "below 1e-3 shown at 95 % when none is MISFIT)")
+    parser.add_argument("--continuous-bad", type=int, default=50,
+                        help="windows of each bad kind for each real-time continuous estimator")
+    parser.add_argument("--world", type=int, default=150, help="world cases (4 repetitions each) for the "
+                                                              "continuous estimators' clean windows in their prior")
+    parser.add_argument("--exact", type=int, default=300, help="clean windows for joint/continuous_exact")
+    parser.add_argument("--exact-bad", type=int, default=25, help="windows of each bad kind for joint/continuous_exact")
     parser.add_argument("--offgrid", type=int, default=315, help="offgrid cases of the off-preset clean windows")
     parser.add_argument("--atmospheres", type=int, default=30, help="atmospheres of the model precision")
     parser.add_argument("--seed", type=int, default=25)
@@ -192,9 +217,9 @@ def main() -> int:
         draws = case_draws(case, means, opts.reps)
         for key in FAST:
             tally(key, draws, opts.reps, clean[key])
-        if clean["joint-cont"].get("windows", 0) < opts.continuous:
-            tally("joint-cont", draws, min(opts.reps, opts.continuous - clean["joint-cont"].get("windows", 0)),
-                  clean["joint-cont"])
+        for key in CONTINUOUS:
+            tally_first(key, draws, opts.reps, opts.continuous, clean[key])
+        tally_first("joint-cont-exact", draws, opts.reps, opts.exact, clean["joint-cont-exact"])
         if i % 100 == 99:
             print(f"clean: {i + 1} cases, {time.perf_counter() - started:.0f} s", flush=True)
     off = {key: {} for key in FAST}
@@ -204,6 +229,12 @@ def main() -> int:
         for key in FAST:
             tally(key, draws, 2, off[key])
     print(f"offgrid: done, {time.perf_counter() - started:.0f} s", flush=True)
+    world = {key: {} for key in CONTINUOUS}
+    for case in world_set()[:opts.world]:
+        draws = case_draws(case, case_means(case), 4)
+        for key in CONTINUOUS:
+            tally(key, draws, 4, world[key])
+    print(f"world: done, {time.perf_counter() - started:.0f} s", flush=True)
     bad = {key: {kind: {} for kind in BAD_KINDS} for key in TESTED}
     bad_reps = 5
     for kind in BAD_KINDS:
@@ -213,33 +244,40 @@ def main() -> int:
             draws = bad_draws(kind, cases[a], cases[b], case_means(cases[a]), bad_reps, kind_rng)
             for key in FAST:
                 tally(key, draws, bad_reps, bad[key][kind])
-            if j * bad_reps < opts.continuous_bad:
-                tally("joint-cont", draws, bad_reps, bad["joint-cont"][kind])
+            for key in CONTINUOUS:
+                tally_first(key, draws, bad_reps, opts.continuous_bad, bad[key][kind])
+            tally_first("joint-cont-exact", draws, bad_reps, opts.exact_bad, bad["joint-cont-exact"][kind])
         print(f"{kind}: done, {time.perf_counter() - started:.0f} s", flush=True)
     result = {
         "what": "MISFIT statuses on clean simulated windows (false alarms) and on hostile sums and sensor "
                 "faults (detections); bench/bench_misfit.py's docstring defines each kind",
         "misfit_p": MISFIT_P, "model_precision": precision,
         "clean_windows_from": f"{opts.cases} thesis-set cases x {opts.reps} repetitions, seed {opts.seed} "
-                              f"(joint-cont: the first {opts.continuous} windows)",
+                              f"({', '.join(CONTINUOUS)}: the first {opts.continuous} windows; joint-cont-exact: "
+                              f"the first {opts.exact})",
         "clean": {key: summary(clean[key]) for key in TESTED},
         "offgrid_clean": {key: summary(off[key]) for key in FAST},
+        "world_clean_from": f"the first {opts.world} world-set cases x 4 repetitions, each on its AOA cell's model",
+        "world_clean": {key: summary(world[key]) for key in CONTINUOUS},
         "bad": {key: {kind: summary(bad[key][kind]) for kind in BAD_KINDS} for key in TESTED},
         "wall_s": time.perf_counter() - started, "machine_before": before, "machine_after": machine(),
     }
     out = write("misfit", result)
     for key in TESTED:
         c = result["clean"][key]
-        print(f"{key:11} clean: {c['misfit']} of {c['windows']} MISFIT (rate {c['misfit_rate']:.2g}, 95 % upper "
+        print(f"{key:16} clean: {c['misfit']} of {c['windows']} MISFIT (rate {c['misfit_rate']:.2g}, 95 % upper "
               f"{c['misfit_rate_upper_95']:.2g}; without the model precision {c['misfit_without_precision']})")
         if key in FAST:
             o = result["offgrid_clean"][key]
-            print(f"{'':11} off the presets: {o['misfit']} of {o['windows']} MISFIT")
+            print(f"{'':16} off the presets: {o['misfit']} of {o['windows']} MISFIT")
+        if key in CONTINUOUS:
+            w = result["world_clean"][key]
+            print(f"{'':16} world set: {w['misfit']} of {w['windows']} MISFIT (95 % upper {w['misfit_rate_upper_95']:.2g})")
         for kind in BAD_KINDS:
             b = result["bad"][key][kind]
             if not b["windows"]:
                 continue
-            print(f"{'':11} {kind:14}: {b['misfit_rate']:6.1%} MISFIT, {b['usable_rate']:6.1%} still usable "
+            print(f"{'':16} {kind:14}: {b['misfit_rate']:6.1%} MISFIT, {b['usable_rate']:6.1%} still usable "
                   f"({b['windows']} windows)")
     print(f"written {out}")
     return 0
