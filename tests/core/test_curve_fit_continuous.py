@@ -73,13 +73,11 @@ def test_a_bright_near_window_of_the_thesis_set_is_estimated(model):
     assert all(e.valid for e in estimates), [e.message for e in estimates if not e.valid]
 
 
-@pytest.mark.xfail(strict=False, reason="known defect: on a bright window the marginal can settle on a narrow "
-                   "wrong peak (compat lane, draw 7: 0.9 s off with a standard error of 0.062 s, z 14; the main "
-                   "lane's same draw: z 0.18, error 0.31 s)")
 def test_a_bright_near_window_of_the_thesis_set_is_calibrated(model):
-    """The same 20 draws, each within 4 of its own standard errors of the truth (main lane: max |z|
-    2.3). Which peak the marginal keeps is a discrete choice rounding flips (the regression rule of
-    the continuous estimators), and one choice here is confidently wrong."""
+    """The same 20 draws, each within 4 of its own standard errors of the truth (max |z| 2.3 on
+    both lanes). When arenas were pruned by their Laplace evidence at the peak, rounding flipped
+    which were kept, and on Ubuntu 24.04's numpy draw 7 kept only two confidently wrong ones: 0.9 s
+    off with a standard error of 0.062 s (z 14)."""
     case, estimates = _bright_near_estimates(model)
     z = [(e.tti_s - case.tti_s) / e.standard_error_s for e in estimates]
     assert max(abs(x) for x in z) < 4, np.round(z, 2)

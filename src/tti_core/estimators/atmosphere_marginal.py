@@ -17,8 +17,11 @@ Per window:
    ln T and ln v in steps COARSE_STEPS) scored by one float64 GEMV; each arena's best point
    seeds a fit.
 2. Fits: Fisher scoring with a backtracking line search in (ln T, ln v, ozone, ln V), all seeds
-   at once, inside the box; an arena whose Laplace evidence falls ARENA_CUT below the best's is
-   dropped.
+   at once, inside the box. Every arena's peak goes on to its ridge: the Laplace evidence at a
+   peak is no guide to an arena's mass where the information is near singular (a bright window:
+   the same peak's evidence 7 nats apart under numpy 1.26 and 2.x, and an arena it put 7 nats
+   below the best held the most ridge mass; cut at 6 nats, the rest gave 4.9 s, standard error
+   0.06 s, for a TTI of 4.0 s).
 3. Ridge: each kept peak's ln T marginal on RIDGE_POINTS points over RIDGE_HALF_WIDTH_SD of its sd
    a side (widened where the density has not fallen RIDGE_DROP nats inside the box), cut to the box:
    at each point the log posterior maximized over
@@ -71,7 +74,7 @@ EDGE_SD, EDGE_NODES, EDGE_SPAN_SD = 1.5, 4, 3.5
 PROFILE_DROP = 15.0  # nats: the coarse profile's span that a ridge must cover
 GRID_POINTS = 2001
 X_DISTINCT = 1e-9  # ln T: ridge points closer than this are one point
-ARENA_CUT = 6.0  # nats: an arena whose Laplace evidence is this far below the best's carries < 0.25 % of the mass
+ARENA_CUT = 6.0  # nats: an arena whose ridge top is this far below the best's carries < 0.25 % of the mass
 #: Ozone values every ridge point also tries (ppb): the branches of the ozone-range trade.
 SCAN_OZONE_PPB = np.array([2.0, 12.0, 30.0, 55.0, 85.0, 115.0, 145.0])
 PRIOR_GRADIENT = np.array([1.0, 2.0, 0.0, 0.0])  # density T v^2 in (ln T, ln v): uniform in (R, v)
@@ -566,8 +569,7 @@ def estimate(method: str, mode: str, counts: np.ndarray, model: ContinuousStream
     if not peaks:
         return invalid(method, Status.SINGULAR, "the information is singular at every arena's peak")
     best = max(peaks, key=lambda p: p.log_evidence)
-    kept = [p for p in peaks if p.log_evidence >= best.log_evidence - ARENA_CUT]
-    ridges = [r for r in _ridges(window, kept) if r[0].size >= 2]
+    ridges = [r for r in _ridges(window, peaks) if r[0].size >= 2]
     if not ridges:
         return invalid(method, Status.SINGULAR, "no ridge holds posterior mass inside the box")
     grid = np.linspace(min(x[0] for x, _, _ in ridges), max(x[-1] for x, _, _ in ridges), GRID_POINTS)
@@ -580,9 +582,10 @@ def estimate(method: str, mode: str, counts: np.ndarray, model: ContinuousStream
     if not cdf[-1] > 0:
         return invalid(method, Status.SINGULAR, "the ridge holds no posterior mass")
     h = best.cells
-    at_bound = any(t for _, _, t in ridges) or not intensity
+    weighty = [cut for _, f, cut in ridges if f.max() >= top - ARENA_CUT]  # arenas with mass: the bound, the count
+    at_bound = any(weighty) or not intensity
     return _finish(method, counts, grid, cdf / cdf[-1], best.arena, best.theta, h / h.sum(), float(h.sum()), intensity,
-                   at_bound, len(kept), window.evaluations, fault, start)
+                   at_bound, len(weighty), window.evaluations, fault, start)
 
 
 def _finish(method: str, counts: np.ndarray, knots: np.ndarray, cdf: np.ndarray, arena: int, theta: np.ndarray,
