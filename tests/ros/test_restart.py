@@ -19,11 +19,8 @@ pytestmark = pytest.mark.ros
 SCENARIO = Scenario(intensity_mw_sr=500.0, velocity_mps=400.0, start_range_m=2500.0, duration_s=6.0, n_pixels=32,
                     seed=9)
 WINDOW_S, BIN_S = 2.0, 0.1
-#: param_match and curve_fit with methods answered on the node's thread: on issue 21's physics both
-#: continuous methods' workers give their first estimate after a restart 2.29 s of data later on this
-#: 32-pixel engagement (the bound is 2.2; the physics before gave 2.19), for a reason not yet found
-#: (open in the notes)
-PARAMS = {"param_match": {"method": "poisson"}, "curve_fit": {"method": "profile"}}
+#: The estimators' default (continuous) methods, every window in order (the claim is in stamp time)
+PARAMS = {"param_match": {"every_window": True}, "curve_fit": {"every_window": True}}
 
 
 @pytest.mark.parametrize("restarted", ["aoa_rings", "param_match", "curve_fit"])
@@ -46,11 +43,16 @@ def test_restart_mid_stream_recovers_within_one_window(restarted):
         back_at_s = sim.sim.frame_end_s(sim.next_frame)
         nodes[restarted] = make_node(classes[restarted], ctx, **PARAMS.get(restarted, {}))  # ... and comes back
         assert spin_until(lambda: sim.finished, everyone(), timeout_s=120)
+        # a restarted worker spawns and builds its coarse lattice (5.7 s of CPU) while the engagement,
+        # run as fast as possible, goes on: its windows wait, and the saturated windows near the end are
+        # published (SATURATED) before them, out of stamp order
+        assert spin_until(lambda: not any(getattr(node, "busy", False) for node in nodes.values()), everyone(),
+                          timeout_s=120)
         spin_until(lambda: False, everyone(), timeout_s=0.5)
         for node in [sim, *nodes.values(), probe]:
             node.destroy_node()
     affected = list(stamps) if restarted == "aoa_rings" else [restarted]
     for family in affected:
-        after = [t for t in stamps[family] if t > back_at_s]
+        after = sorted(t for t in stamps[family] if t > back_at_s)
         assert after, f"{family}: no estimate after the restart"
         assert after[0] - back_at_s <= WINDOW_S + 2 * BIN_S, f"{family} took {after[0] - back_at_s:.2f} s"
