@@ -1,7 +1,7 @@
 """Cost of the evaluation campaign on one core: per estimator call, per case overhead, projection.
 
 Usage: python bench/bench_eval.py [--cases N]
-Draws fast-path windows for N cases sampled uniformly from the thesis set (DESIGN 8), as many a
+Draws fast-path windows for N cases sampled uniformly from the thesis set (docs/design.md 8), as many a
 case as the thesis set gives each estimator (50 ring windows, 100 rho windows: an estimator that
 batches across a case's repetitions is timed as the campaign runs it), times every estimator of
 the registry on them after a warm-up (one BLAS thread), times the campaign's own

@@ -1,7 +1,7 @@
 """joint/continuous_exact against joint/poisson: latency per window on one core, same windows, same run.
 
 Usage: python bench/bench_joint_exact.py [--draws N]
-Windows: the thesis cells (DESIGN 8) at 50 mW/sr in ATM 5 and in X1's off-grid atmosphere
+Windows: the thesis cells (docs/design.md 8) at 50 mW/sr in ATM 5 and in X1's off-grid atmosphere
 (20 ppb, 12 km, rural), and the X1 atmosphere at 15 and 150 mW/sr; N fast-path draws each
 (seeded). Both estimators after a warm-up (their models built), one BLAS thread; the cost of
 joint/continuous_exact is dominated by its annulus-table builds (about 5 ms each), so the table count

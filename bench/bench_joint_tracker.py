@@ -1,7 +1,7 @@
 """Joint estimator and tracker: latency on one core, and the Cramer-Rao gains of the joint data.
 
 Usage: python bench/bench_joint_tracker.py [--draws N]
-- Latency: estimate_joint on fast-path windows of the thesis cells (DESIGN 8) in ATM 5, 6 and 22
+- Latency: estimate_joint on fast-path windows of the thesis cells (docs/design.md 8) in ATM 5, 6 and 22
   at 5, 50 and 500 mW/sr (N draws each), after a warm-up, one BLAS thread; param_match/poisson
   and curve_fit/profile on the same windows for scale. Tracker: update() and estimate_at() per call
   over a stream of 20,000 synthetic window estimates.

@@ -63,7 +63,7 @@ def aerosol_at_platform() -> dict:
 
 
 def calibration() -> dict:
-    """DESIGN 4's rule: 50 counts per 10 ms frame in the 10 degree window, 50 mW/sr at 2600 m, ATM 5,
+    """The rule of docs/design.md 4: 50 counts per 10 ms frame in the 10 degree window, 50 mW/sr at 2600 m, ATM 5,
     AOA (0, 0). With a 1 m^2 aperture the window holds `counts_per_m2`; the constant is 50 over it,
     and the shipped constant's window count is checked."""
     engagement = Engagement(50.0, 500.0, 2600.0, 0.0, 0.0, preset(5))

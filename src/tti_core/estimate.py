@@ -1,4 +1,4 @@
-"""The result every TTI estimator returns: value, uncertainty, status (DESIGN 5.4, 6).
+"""The result every TTI estimator returns: value, uncertainty, status (docs/design.md 5.4, 6).
 
 Status codes and confidence kinds mirror the constants of tti_msgs/TtiEstimate and
 tti_msgs/TtiConfidence one for one (a test checks it), so nodes copy them without a table.
@@ -84,7 +84,7 @@ class TtiEstimate:
 
 
 def invalid(method: str, status: Status, message: str, **fields) -> TtiEstimate:
-    """An estimate that carries no value, only why (DESIGN 9: never a crash)."""
+    """An estimate that carries no value, only why (docs/design.md 9: never a crash)."""
     if status in VALID_STATUSES:
         raise ValueError(f"status {status.name} is a valid status; an invalid estimate needs another")
     return TtiEstimate(method=method, status=status, message=message, **fields)

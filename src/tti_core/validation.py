@@ -1,4 +1,4 @@
-"""Small validators with exact messages (DESIGN 9): each names the parameter and its range.
+"""Small validators with exact messages (docs/design.md 9): each names the parameter and its range.
 
 Every public constructor in tti_core checks its inputs with these, so a bad value fails at
 once with a ValueError a person can act on, e.g.

@@ -53,7 +53,7 @@ def _signal_model(atmosphere: Atmosphere) -> SignalModel:
     return SignalModel(atmosphere)
 
 
-#: The cells of DESIGN 8 with thesis rms figures (ATM 5, 50 mW/sr), one off the range and
+#: The cells of docs/design.md 8 with thesis rms figures (ATM 5, 50 mW/sr), one off the range and
 #: velocity grid, and one in an atmosphere between presets.
 PHYSICS_CELLS = [PhysicsCell(5, v, r) for v, r in ((500.0, 1000.0), (500.0, 2000.0), (250.0, 1000.0), (250.0, 2000.0),
                                                   (250.0, 1500.0), (250.0, 3000.0), (750.0, 1500.0), (750.0, 3000.0),
@@ -123,7 +123,7 @@ def grid_draws(cset, entries, intensities_mw_sr) -> tuple[np.ndarray, np.ndarray
 
 
 def thesis_test_set_entries(cset, draws: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Random cases of the thesis test set (DESIGN 8), all on the canonical grid: entries, intensities.
+    """Random cases of the thesis test set (docs/design.md 8), all on the canonical grid: entries, intensities.
 
     ATM 1..27, ranges 100..4500 m step 100, velocities 250, 500, 750, 1000 m/s and intensities
     5, 15, 50, 150, 500 mW/sr, each uniform.

@@ -17,7 +17,7 @@ import numpy as np
 from tti_core.estimators.param_match.canonical_set import (ATMOSPHERES, RANGES_M, VELOCITIES_MPS, BuildSettings,
                                                            CanonicalSet, tabulate_means)
 
-COUNTS_PER_S_PER_MW_SR = 1.2e10  # of the order of the thesis regime (DESIGN 4: ~50 counts a frame near 2600 m)
+COUNTS_PER_S_PER_MW_SR = 1.2e10  # of the order of the thesis regime (docs/design.md 4: ~50 counts a frame near 2600 m)
 TOY_HASH = "toy-rings-1"
 
 

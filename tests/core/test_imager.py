@@ -21,7 +21,7 @@ def imager():
 
 
 def test_calibration_gives_fifty_counts_in_the_window_at_2600_m(imager):
-    # DESIGN 4: about 50 counts per 10 ms frame in the 10 degree window, 50 mW/sr, 2600 m, ATM 5, AOA (0, 0)
+    # docs/design.md 4: about 50 counts per 10 ms frame in the 10 degree window, 50 mW/sr, 2600 m, ATM 5, AOA (0, 0)
     engagement = Engagement(50.0, 500.0, 2600.0, 0.0, 0.0, ATM5)
     frame = imager.expected_frame(engagement, 0.0)
     _, window = RingGeometry(imager.sensor).membership(engagement.line_of_sight)

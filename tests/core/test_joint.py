@@ -62,7 +62,7 @@ def test_ninety_percent_intervals_cover_and_errors_match_the_reported_sd(model):
 
 @pytest.mark.slow
 def test_calibration_on_the_thesis_cells_of_three_atmospheres(model):
-    """The 8 thesis cells (DESIGN 8) in ATM 5, 6 and 22, 100 windows each (2,400 in all).
+    """The 8 thesis cells (docs/design.md 8) in ATM 5, 6 and 22, 100 windows each (2,400 in all).
 
     Calibrated as issue 9 states it: coverage 85 to 95 %; mean (error / sd)^2 within 0.8 to 1.25.
     With the intensity prior these 2,400 windows cover 92.1 % with a mean of 0.90: slightly

@@ -12,7 +12,7 @@ from tti_ros.conversions import frame_to_msg, ns_to_stamp
 
 T0_NS = 5 * 10**9  # the streams' first stamp
 
-#: message type name -> the project topic it is published on (DESIGN 3)
+#: message type name -> the project topic it is published on (docs/design.md 3)
 TOPICS = {"UvFrame": "/uv/frame", "RingSums": "/uv/rings", "TtiEstimate": "/tti/param_match/estimate",
           "TtiConfidence": "/tti/param_match/confidence", "EngagementTruth": "/tti/truth"}
 

@@ -1,4 +1,4 @@
-"""aoa_rings under bad input (DESIGN 9): malformed images, an empty frame and a replay loop give
+"""aoa_rings under bad input (docs/design.md 9): malformed images, an empty frame and a replay loop give
 one log line each, a /diagnostics warning and a reset, and the node keeps going."""
 import pytest
 

@@ -71,7 +71,7 @@ def _variant(family: str, node: str, cls: str, method: str, name: str) -> NodeSp
     return NodeSpec("tti_estimator", node, cls, name, {"method": method}, remaps)
 
 
-#: The estimators a pipeline can run. The improved variants publish on the DESIGN topics
+#: The estimators a pipeline can run. The improved variants publish on the topics of docs/design.md 3
 #: (tti/param_match/..., tti/curve_fit/..., tti/fusion/...: the atmosphere continuous), the
 #: preset-only ones on tti/<family>_presets/..., the thesis variants on tti/<family>_thesis/...;
 #: fusion_exact (joint/continuous_exact: about 1 s a window) on tti/fusion_exact/...

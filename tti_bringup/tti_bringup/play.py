@@ -12,7 +12,7 @@ reliability included; the recorded depth where the bag knows it, else 100).
 Before the first message the whole bag is checked (tti_ros.bagio.open_bag: CRCs, counts,
 metadata.yaml against the files). A bag that cannot be replayed exactly is refused with one
 line and exit code 2; `skip_damaged:=true` replays what is intact instead and reports what it
-skipped. Topics whose type is not installed are skipped with one log line (DESIGN 9); a bag
+skipped. Topics whose type is not installed are skipped with one log line (docs/design.md 9); a bag
 with nothing to replay is refused. Reads metadata.yaml versions 1 to 9, MCAP and sqlite3
 storage, and a bare .mcap file as other writers make it.
 

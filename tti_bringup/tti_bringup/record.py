@@ -33,7 +33,7 @@ from tti_ros.msgtypes import import_message_type, project_msg_dirs
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, ParameterError, declare_parameters
 
-#: Every topic the project publishes (DESIGN 3); the default selection.
+#: Every topic the project publishes (docs/design.md 3); the default selection.
 ESTIMATE_FAMILIES = tuple(ESTIMATORS)  # each estimator name is its topic family
 PROJECT_TOPICS = topics.project_topics(ESTIMATE_FAMILIES)  # relative: they resolve in the recorder's namespace
 

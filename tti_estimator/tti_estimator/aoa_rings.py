@@ -1,4 +1,4 @@
-"""aoa_rings: angle of arrival and pixel integration rings (thesis 3.1.2, 4.1; DESIGN 5.1).
+"""aoa_rings: angle of arrival and pixel integration rings (thesis 3.1.2, 4.1; docs/design.md 5.1).
 
 Subscribes uv/frame. For every frame: the AOA (brightest pixel, sub-pixel centroid, across
 sensor edges), the sums of the rho window ([0, 10) deg, every frame) published on uv/window,

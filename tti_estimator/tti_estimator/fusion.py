@@ -4,7 +4,7 @@ Subscribes uv/rings and uv/window, pairs the ring bins with the window frames of
 200 frames (tti_core.streams.stream_pair), and for each new ring bin once 20 are held publishes
 tti/fusion/estimate and tti/fusion/confidence (in the ring bins' frame_id) from one likelihood over both streams. A
 stalled or broken stream leaves the other to go alone: status STREAM_FAULT, the reason in the
-message, one log line and a /diagnostics warning (DESIGN 9).
+message, one log line and a /diagnostics warning (docs/design.md 9).
 
 method: joint/continuous (the default: tti_core.estimators.joint.continuous, the atmosphere a
 continuous nuisance marginalized over the world's prior, tens of ms a window), joint/poisson

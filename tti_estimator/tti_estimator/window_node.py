@@ -3,7 +3,7 @@ window of it, and an estimate with its confidence out for each window that is du
 
 A window is continuous frames or bins (tti_core.streams.bookkeeping.SlidingWindow): a gap, a duplicate or
 a stamp that goes backwards (a replay loop) resets it, with one log line and a /diagnostics
-warning (DESIGN 9). Malformed messages (tti_ros.conversions.msg_to_ring_bin: sizes, stamps, durations,
+warning (docs/design.md 9). Malformed messages (tti_ros.conversions.msg_to_ring_bin: sizes, stamps, durations,
 counts, and ring radii other than the model's) are counted by kind and skipped. Estimates are stamped with the
 window's last frame; an estimate is published whether valid or not, its status saying which.
 """

@@ -1,4 +1,4 @@
-# The uncertainty that goes with the TtiEstimate of the same stamp and method (DESIGN 5.4).
+# The uncertainty that goes with the TtiEstimate of the same stamp and method (docs/design.md 5.4).
 
 # Same stamp and frame_id as the matching TtiEstimate.
 std_msgs/Header header

@@ -1,4 +1,4 @@
-# A time-to-intercept estimate from one window of data (thesis ch. 3 and 4, DESIGN 5).
+# A time-to-intercept estimate from one window of data (thesis ch. 3 and 4, docs/design.md 5).
 # Published on /tti/<method family>/estimate, paired with a TtiConfidence of the same stamp.
 
 # stamp: end of integration of the last frame in the window; frame_id: uv_array.

@@ -1,4 +1,4 @@
-"""rosbag2 bags without rosbag2: writing, checked reading and recovery (DESIGN 7).
+"""rosbag2 bags without rosbag2: writing, checked reading and recovery (docs/design.md 7).
 
 Written bags are what `ros2 bag record -s mcap` writes on Jazzy: a directory with metadata.yaml
 (version 9, per-topic offered_qos_profiles as a list, the RIHS01 type_description_hash,

@@ -1,7 +1,7 @@
 """Conversions between tti_core arrays and results and tti_msgs messages.
 
 Nodes stay thin: they call these, then tti_core. Incoming messages are checked here and a
-malformed one raises `BadMessage` with a one-line reason (DESIGN 9); nodes count and report it
+malformed one raises `BadMessage` with a one-line reason (docs/design.md 9); nodes count and report it
 and keep going. Image data is moved as bytes (`arr.tobytes()`, `np.frombuffer`): assigning a
 numpy array to `Image.data` goes element by element and caps a node near 55 Hz
 (ROS_WHEELS.md, "the trap").
@@ -24,7 +24,7 @@ from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate, UvFrame
 
 SENSOR_FRAME_IDS = ("uv_sensor_px", "uv_sensor_nx", "uv_sensor_py", "uv_sensor_ny", "uv_sensor_pz", "uv_sensor_nz")
 ARRAY_FRAME_ID = "uv_array"
-#: Bounds an incoming message is held to before anything is converted (DESIGN 9):
+#: Bounds an incoming message is held to before anything is converted (docs/design.md 9):
 FRAME_PERIOD_RANGE_S = (1.0 / FRAME_RATE_HZ_RANGE[1], 1.0 / FRAME_RATE_HZ_RANGE[0])  # one frame's integration
 MAX_INDEX = 2**63 - 1  # frame indices fit an int64
 MAX_COUNT = 2**53  # counts exact in a float64

@@ -4,7 +4,7 @@ A `Diagnostics` keeps the node's current level and message plus named counters, 
 diagnostic_msgs/DiagnosticArray once a second and at once when the level worsens or a new kind
 of problem appears, and logs
 each distinct problem once per `log_period_s` so a stream of bad messages gives one clear
-line, not a flood (DESIGN 9).
+line, not a flood (docs/design.md 9).
 
 A QoS mismatch is such a problem: a best-effort publisher beside a reliable subscriber (or a
 volatile publisher beside a transient_local one) is matched by nobody, and DDS delivers

@@ -1,6 +1,6 @@
 """A node's ROS command line checked before rcl reads it, so that a wrong namespace or a wrong
 parameters file stops the node with one line naming the problem (exit 2), not an RCLError
-traceback (DESIGN 9).
+traceback (docs/design.md 9).
 
 Two kinds of YAML file are easy to mix up:
 - a ROS parameters file (`--ros-args --params-file FILE`): node names (wildcards allowed) down to

@@ -1,4 +1,4 @@
-"""The project's topic names (DESIGN 3), in one place.
+"""The project's topic names (docs/design.md 3), in one place.
 
 Relative, so that a namespace moves a whole sensor suite: with `-r __ns:=/pod1`, or a launch
 file's namespace, the imager publishes /pod1/uv/frame and that pod's estimators read it; two

@@ -4,7 +4,7 @@
 # or to the runners as --scenario <this file> (launch files: scenario:=<this file>).
 # ROS parameters files (--params-file) are the *.params.yaml in share/<package>/config/.
 # 50 mW/sr closing at 500 m/s from 4500 m, AOA straight ahead (the thesis's own reference cell,
-# 3.6, DESIGN 8), in air that is none of the 27 presets: 25 ppb of ozone and 12 km visibility,
+# 3.6, docs/design.md 8), in air that is none of the 27 presets: 25 ppb of ozone and 12 km visibility,
 # rural (between the low and nominal levels of thesis table 3.1), the world the nodes meet.
 # `--set atmosphere=5` gives the thesis's atmosphere 5.
 intensity_mw_sr: 50.0

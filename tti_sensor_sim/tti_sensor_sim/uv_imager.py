@@ -1,4 +1,4 @@
-"""uv_imager: the simulated six-sensor UV imager (thesis 1.3, 2.2; DESIGN 4).
+"""uv_imager: the simulated six-sensor UV imager (thesis 1.3, 2.2; docs/design.md 4).
 
 Publishes uv/frame (tti_msgs/UvFrame: six mono16 images, +x, -x, +y, -y, +z, -z; relative names,
 so a namespace moves them) at the frame rate and tti/truth (EngagementTruth) for each frame,

@@ -287,13 +287,13 @@ THESIS_RANGES_M = tuple(float(r) for r in range(100, 4501, 100))
 THESIS_VELOCITIES_MPS = (250.0, 500.0, 750.0, 1000.0)
 THESIS_INTENSITIES_MW_SR = (5.0, 15.0, 50.0, 150.0, 500.0)
 THESIS_REPS_RINGS, THESIS_REPS_WINDOW = 50, 100  # thesis 3.6.1 (PM) and 4.5 (CF)
-#: The (velocity, range) cells at 50 mW/sr whose rms the thesis quotes (DESIGN 8, thesis 5.2).
+#: The (velocity, range) cells at 50 mW/sr whose rms the thesis quotes (docs/design.md 8, thesis 5.2).
 THESIS_CELLS = ((500.0, 2000.0), (500.0, 1000.0), (250.0, 2000.0), (250.0, 1000.0), (250.0, 3000.0),
                 (250.0, 1500.0), (750.0, 3000.0), (750.0, 1500.0))
 
 
 def thesis_set() -> list[Case]:
-    """DESIGN 8: 45 ranges x 4 velocities x 5 intensities x 27 atmospheres = 24,300 cases.
+    """docs/design.md 8: 45 ranges x 4 velocities x 5 intensities x 27 atmospheres = 24,300 cases.
 
     The seed of a case is its position in this grid (+1), so a subset (thesis-small, --where)
     draws exactly what the full set draws for the same cases.
@@ -317,7 +317,7 @@ def thesis_small_set() -> list[Case]:
 
 
 def thesis_cells_set() -> list[Case]:
-    """The DESIGN 8 cells (50 mW/sr) in all 27 atmospheres: 216 cases, same seeds as the full set."""
+    """The thesis cells of docs/design.md 8 (50 mW/sr) in all 27 atmospheres: 216 cases, same seeds as the full set."""
     return [c for c in thesis_set() if c.intensity_mw_sr == 50.0 and (c.velocity_mps, c.range_m) in THESIS_CELLS]
 
 
@@ -357,7 +357,7 @@ def offgrid_set() -> list[Case]:
     return cases
 
 
-#: The world the nodes meet (DESIGN 8; issue 18): every atmosphere, AOA and geometry drawn once,
+#: The world the nodes meet (docs/design.md 8; issue 18): every atmosphere, AOA and geometry drawn once,
 #: with a fixed seed, from continuous distributions over the prior box. Nothing is tuned to it.
 WORLD_CASES = 600
 WORLD_SEED = 20_261_218

@@ -1,6 +1,6 @@
 """Per-case metrics of an estimator's repetitions, and their exact pooling over groups of cases.
 
-Per case (DESIGN 8, issue 7): the fraction of repetitions with an estimate (TtiEstimate.valid;
+Per case (docs/design.md 8, issue 7): the fraction of repetitions with an estimate (TtiEstimate.valid;
 the thesis's "fraction converged"), and over those: mean estimate, bias, rms error, the fraction
 within 20 % of the true TTI (the thesis's 5.2.3 rule of thumb, counted over all repetitions),
 the fraction at a search bound (status AT_BOUND: the data bound TTI from one side only) and the

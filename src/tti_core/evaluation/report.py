@@ -5,7 +5,7 @@ a full-path run on a subset (optional; its cases are matched by label to the the
 campaign with the joint estimator (optional, e.g. thesis-small: where the thesis run is the full
 set of the four thesis-study estimators, the joint one is compared on that cut), and
 bench/results/eval.json (optional: steady-state costs and batching measurements). Every
-number written is computed here from those files; the thesis's own numbers (DESIGN 8, table 4.1,
+number written is computed here from those files; the thesis's own numbers (docs/design.md 8, table 4.1,
 5.2.3) are quoted beside ours as constants with their source.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ from .estimators import ESTIMATORS
 from .metrics import RULE_OF_THUMB, group, pool
 from .results import csv_text, read_meta, read_rows, read_timing
 
-#: Thesis 5.2.1 / 5.2.2 (DESIGN 8): rms (s) at 50 mW/sr per (velocity m/s, range m); CF over converged runs.
+#: Thesis 5.2.1 / 5.2.2 (docs/design.md 8): rms (s) at 50 mW/sr per (velocity m/s, range m); CF over converged runs.
 THESIS_PM_RMS_S = {(500.0, 2000.0): 0.3, (500.0, 1000.0): 0.1, (250.0, 2000.0): 0.7, (250.0, 1000.0): 0.4,
                    (250.0, 3000.0): 1.5, (250.0, 1500.0): 0.6, (750.0, 3000.0): 0.7, (750.0, 1500.0): 0.1}
 THESIS_CF_RMS_S = {(500.0, 2000.0): 1.9, (500.0, 1000.0): 0.2, (250.0, 2000.0): 3.8, (250.0, 1000.0): 0.6,
@@ -95,7 +95,7 @@ def paired_wins(rows, improved: str, *rivals: str) -> float:
 
 
 def design8_cells(rows) -> list[dict]:
-    """The DESIGN 8 cells (50 mW/sr, all 27 atmospheres pooled) for every estimator."""
+    """The thesis cells of docs/design.md 8 (50 mW/sr, all 27 atmospheres pooled) for every estimator."""
     out = []
     for velocity, range_m in THESIS_CELLS:
         cell = figures.select(rows, velocity_mps=velocity, range_m=range_m, intensity_mw_sr=50.0)
@@ -282,7 +282,7 @@ def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreem
              f"({meta.get('cases')} cases, path `{meta.get('path')}`, estimators {', '.join(meta.get('estimators', []))}; "
              f"physics hash `{str(meta.get('physics_hash'))[:12]}`). The thesis's numbers come from its TWES "
              "simulator, ours from this project's: compare trends, and compare our thesis-faithful "
-             "reimplementations with the improved estimators on the same data (DESIGN 8).", ""]
+             "reimplementations with the improved estimators on the same data (docs/design.md 8).", ""]
     if timing:
         resumed, n_chunks = timing.get("resumed_chunks", 0), timing.get("chunks", 0)
         machine = f"({timing['machine']['processor']}, numpy {timing['machine']['numpy']})"
@@ -317,7 +317,7 @@ def summary_markdown(rows, timing: dict, meta: dict, offgrid: list[dict], agreem
     lines += headline_table(tables["headline"]) + [""]
     lines += win_lines(rows, "(velocity, intensity, range) cells")
     n_atm = len({r["atmosphere"] for r in rows})
-    lines += ["", f"## The thesis's cells (DESIGN 8), 50 mW/sr, {n_atm} atmospheres pooled", "",
+    lines += ["", f"## The thesis's cells (docs/design.md 8), 50 mW/sr, {n_atm} atmospheres pooled", "",
               "rms in seconds; CF thesis over its converged runs with the converged fraction in brackets; "
               f"CRLB: median over the {n_atm} atmospheres of the bound of the stream's data.", ""]
     cells = []

@@ -3,7 +3,7 @@
 Both give, per repetition, the ring stream z (20, 3) and the window stream (200,) of the SAME
 200 frames, as the aoa_rings node publishes them. Repetition r of a case draws from generators
 keyed by (case seed, stream, r) only, so it is the same whatever the number of repetitions, the
-estimators run or the worker that runs it (DESIGN 8: a rerun gives identical numbers).
+estimators run or the worker that runs it (docs/design.md 8: a rerun gives identical numbers).
 
 Fast path (exact for a fixed AOA without saturation). The pixels of the rings and of the window
 nest: ring 0 [0, 2.5) lies inside the window [0, 10), which lies inside rings 0 and 1. With

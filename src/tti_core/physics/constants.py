@@ -141,10 +141,10 @@ QE_PEAK = 0.20
 QE_PEAK_NM = 240.0
 QE_WIDTH_NM = 40.0
 
-# --- Photometric calibration (DESIGN 4) -----------------------------------------------------------
+# --- Photometric calibration (docs/design.md 4) -------------------------------------------------
 #: Effective collecting aperture times the remaining efficiency (optics, MCP open area) [m^2] [design].
 #: Set so that a 50 mW/sr source at 2600 m in ATM 5 at AOA (0, 0) gives 50 counts per 10 ms frame in
-#: the 10 degree window (DESIGN 4, thesis 4.5): with 1 m^2 that frame holds 3.357e5 counts (76.5 %
+#: the 10 degree window (docs/design.md 4, thesis 4.5): with 1 m^2 that frame holds 3.357e5 counts (76.5 %
 #: direct, 23.5 % scattered; bench/physics_numbers.py), so 50 / 3.357e5 = 1.489e-4 m^2 (issue 21:
 #: order-7 filter, LOWTRAN aerosol profile; 1.694e-4 before. docs/physics.md; checked by
 #: tests/core/test_imager.py). For scale: a 25 mm aperture (4.9e-4 m^2, notes 6) with 30 % optics x

@@ -1,6 +1,6 @@
 """Scattering tables: the shipped Monte Carlo kernel library and per-atmosphere band tables.
 
-Two products (DESIGN 4; notes 5.7):
+Two products (docs/design.md 4; notes 5.7):
 - the kernel (data/scattering_kernel.npz): dimensionless next-event tallies (mc_transport) for each
   aerosol asymmetry g of the arenas and Rayleigh fractions f_R in RAYLEIGH_FRACTIONS. One run serves
   every absorption level through path-length reweighting: the run's (w, w Delta) tallies in fine
@@ -52,7 +52,7 @@ RAYLEIGH_FRACTIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
 #: (the accepted atmospheres reach a of about 35: ozone 300 ppb in the clearest air).
 ABSORPTION_NODES = np.concatenate([[0.0, 0.01, 0.02, 0.05], 0.1 * np.sqrt(2.0) ** np.arange(0, 20)])
 ASYMMETRIES = tuple(sorted({m["g"] for m in constants.AEROSOL_MODELS.values()}))
-#: Look-angle regions [deg] whose fluxes the kernel also keeps errors for: the sensor's rings (DESIGN 5.1)
+#: Look-angle regions [deg] whose fluxes the kernel also keeps errors for: the sensor's rings (docs/design.md 5.1)
 #: and the rest of the sphere. A bin belongs to the region holding its centre.
 REGION_EDGES_DEG = (0.0, 2.5, 14.0, 45.0, 180.0)
 TABLE_RANGE_MIN_M = 50.0

@@ -2,7 +2,7 @@
 
 Frame k (0-based) integrates over [t0 + k T, t0 + (k + 1) T] and is stamped at its end; its
 noise comes from a generator seeded by (seed, k), so any frame can be regenerated on its own
-and a run is the same whatever the pacing (DESIGN 3: deterministic for a given seed).
+and a run is the same whatever the pacing (docs/design.md 3: deterministic for a given seed).
 """
 from __future__ import annotations
 

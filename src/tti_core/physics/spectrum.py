@@ -1,7 +1,7 @@
 """The solar-blind band in spectral bins: source, filter, detector and the photon-count weights.
 
 Ozone transmission changes by orders of magnitude across 250-290 nm, so the band is carried in
-2.5 nm bins (DESIGN 4; notes 1.3): each bin has a weight, the photoelectrons it yields per joule of
+2.5 nm bins (docs/design.md 4; notes 1.3): each bin has a weight, the photoelectrons it yields per joule of
 in-band source emission per square metre of effective aperture. A received signal is then
 sum_i weight_i * transmission_i, which is what produces spectral hardening (thesis 4.3.4.5).
 """

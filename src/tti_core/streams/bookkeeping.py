@@ -1,6 +1,6 @@
 """Stream bookkeeping the nodes share: aligned frame bins and sliding estimator windows.
 
-Both work on frame indices and header stamps only (DESIGN 3: never the wall clock), so a
+Both work on frame indices and header stamps only (docs/design.md 3: never the wall clock), so a
 replay at any rate, or a node restarted mid-stream, produces the same bins and windows.
 """
 from __future__ import annotations

@@ -37,7 +37,7 @@ from tti_core.physics.atmosphere import Atmosphere
 from tti_core.streams.annuli import ANNULUS_RADII_DEG
 from tti_core.validation import check_int, check_range
 
-#: The prior box of the continuous atmosphere (DESIGN 8: the world the nodes meet). Ozone:
+#: The prior box of the continuous atmosphere (docs/design.md 8: the world the nodes meet). Ozone:
 #: boundary-layer 5-150 ppb (physics-notes 1.2, smog episodes 100-150) from 0; visibility: the
 #: LOWTRAN haze levels 5-50 km widened to 3 and 100 km.
 OZONE_PRIOR_PPB = (0.0, 150.0)

@@ -1,4 +1,4 @@
-"""Angle of arrival and pixel integration rings over all six sensors (thesis 3.1.2, 4.1; DESIGN 5.1).
+"""Angle of arrival and pixel integration rings over all six sensors (thesis 3.1.2, 4.1; docs/design.md 5.1).
 
 AOA: the brightest pixel, refined by a weighted centroid of pixel-centre unit vectors around it
 (any sensors the neighbourhood touches). Rings: all pixels, on any sensor, whose centre lies at an

@@ -6,7 +6,7 @@ time axis whose origin is the end of the last frame, so its c3 is directly the r
 
     t_model_s = t_s - t_s[-1] - frame_period_s / 2      (all <= -frame_period_s / 2)
 
-Bad data never raises (DESIGN 9): `prepare_window` returns an invalid `TtiEstimate` saying why.
+Bad data never raises (docs/design.md 9): `prepare_window` returns an invalid `TtiEstimate` saying why.
 """
 from __future__ import annotations
 

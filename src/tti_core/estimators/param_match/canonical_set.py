@@ -1,4 +1,4 @@
-"""The canonical set of the parameter-matching estimators (thesis 3.2, DESIGN 5.2).
+"""The canonical set of the parameter-matching estimators (thesis 3.2, docs/design.md 5.2).
 
 Noiseless 60-vectors (20 bins of 10 Hz x 3 rings, bin-major) per mW/sr for 27 atmospheres x
 37 closing velocities x 177 ranges; the range is the range at the END of the last frame

@@ -1,4 +1,4 @@
-"""Poisson-optimal parameter matching ("param_match/poisson"; estimation-notes 3.1, DESIGN 5.2).
+"""Poisson-optimal parameter matching ("param_match/poisson"; estimation-notes 3.1, docs/design.md 5.2).
 
 Likelihood. The window's counts z_i are Poisson with means s h_i (s the intensity in mW/sr, h an
 entry per mW/sr). Maximizing over s > 0 gives s = N / H (N = sum z, H = sum h) and leaves, up to

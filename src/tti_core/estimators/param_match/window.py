@@ -1,4 +1,4 @@
-"""Checks a parameter-matching window before any matcher scores it (DESIGN 9: never a crash).
+"""Checks a parameter-matching window before any matcher scores it (docs/design.md 9: never a crash).
 
 A window is z of shape (20, 3) (or its 60-vector, bin-major): 10 Hz bins x 3 rings, counts.
 """
