@@ -9,7 +9,7 @@
    ``local_setup.bash`` at its root that colcon's generated ``setup.bash`` chains.
 
 Usage: python scripts/fix_ros_wheels.py <venv>   (run with the venv's own Python)
-See ../shared/ROS_WHEELS.md, recipe steps 3 and 4.
+Where this sits in `make setup`: docs/design.md 7.
 """
 import re
 import sys

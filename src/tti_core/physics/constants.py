@@ -1,8 +1,9 @@
 """Physical constants and published data tables of the physics core, each with its source.
 
-Tags follow ../shared/research/physics-notes.md (the "notes"): [V] read in the cited source,
-[D] derived (method given), [U] unverified, [design] a modelling choice of this project, not a
-measurement. Everything a physics module needs numerically lives here, so that one file answers
+Tags as docs/physics.md defines them: [V] read in the cited source, [D] derived (method given),
+[U] unverified, [design] a modelling choice of this project, not a measurement; "notes N" is a
+section of the physics research note the numbers were first collected in (docs/physics.md says
+more). Everything a physics module needs numerically lives here, so that one file answers
 "where does this number come from?".
 """
 from __future__ import annotations
