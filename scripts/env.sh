@@ -1,7 +1,7 @@
 # Source this file for a shell with the project's ROS 2 environment:
 #   source scripts/env.sh
 # DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST). Where ros2cli is not
-# installed (the PyPI wheels), a small `ros2` shim (scripts/ros2) offers `ros2 run`,
+# installed (the PyPI wheels), a small `ros2` shim (scripts/ros2cli/ros2) offers `ros2 run`,
 # `ros2 topic echo` and `ros2 bag record|play|info` on the project's own tools.
 _tti_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST

@@ -13,7 +13,7 @@ float64 integration_time_s
 
 # The six sensors, in this order: +x, -x, +y, -y, +z, -z boresights (SENSOR_* below).
 # Each: encoding mono16, counts per pixel; header.frame_id uv_sensor_px, uv_sensor_nx, ...
-# Row r, column c of a sensor look along its gnomonic tangent plane (see tti_core.sensor).
+# Row r, column c of a sensor look along its gnomonic tangent plane (see tti_core.physics.sensor).
 sensor_msgs/Image[6] images
 
 # Pixels that reached the readout full scale (2^bit_depth - 1) in this frame, all sensors.
