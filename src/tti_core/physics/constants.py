@@ -1,8 +1,9 @@
 """Physical constants and published data tables of the physics core, each with its source.
 
-Tags follow ../shared/research/physics-notes.md (the "notes"): [V] read in the cited source,
-[D] derived (method given), [U] unverified, [design] a modelling choice of this project, not a
-measurement. Everything a physics module needs numerically lives here, so that one file answers
+Tags as docs/physics.md defines them: [V] read in the cited source, [D] derived (method given),
+[U] unverified, [design] a modelling choice of this project, not a measurement; "notes N" is a
+section of the physics research note the numbers were first collected in (docs/physics.md says
+more). Everything a physics module needs numerically lives here, so that one file answers
 "where does this number come from?".
 """
 from __future__ import annotations
@@ -141,10 +142,10 @@ QE_PEAK = 0.20
 QE_PEAK_NM = 240.0
 QE_WIDTH_NM = 40.0
 
-# --- Photometric calibration (DESIGN 4) -----------------------------------------------------------
+# --- Photometric calibration (docs/design.md 4) -------------------------------------------------
 #: Effective collecting aperture times the remaining efficiency (optics, MCP open area) [m^2] [design].
 #: Set so that a 50 mW/sr source at 2600 m in ATM 5 at AOA (0, 0) gives 50 counts per 10 ms frame in
-#: the 10 degree window (DESIGN 4, thesis 4.5): with 1 m^2 that frame holds 3.357e5 counts (76.5 %
+#: the 10 degree window (docs/design.md 4, thesis 4.5): with 1 m^2 that frame holds 3.357e5 counts (76.5 %
 #: direct, 23.5 % scattered; bench/physics_numbers.py), so 50 / 3.357e5 = 1.489e-4 m^2 (issue 21:
 #: order-7 filter, LOWTRAN aerosol profile; 1.694e-4 before. docs/physics.md; checked by
 #: tests/core/test_imager.py). For scale: a 25 mm aperture (4.9e-4 m^2, notes 6) with 30 % optics x
