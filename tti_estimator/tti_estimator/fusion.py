@@ -10,10 +10,10 @@ method: joint/continuous (the default: tti_core.estimators.joint.continuous, the
 continuous nuisance marginalized over the world's prior, tens of ms a window), joint/poisson
 (tti_core.estimators.joint.poisson, the 27 preset atmospheres: a few ms a window) or
 joint/continuous_exact (the exact physics per evaluation, about 1 s a window). The continuous
-methods run in a worker process (estimator_worker): joint/continuous estimates every window in
-order, joint/continuous_exact the newest window whenever it is free (a window that arrives while
-it is busy replaces the one waiting, counted in /diagnostics as windows_superseded). Their
-estimates keep their window's stamp; the executor's thread publishes them.
+methods run in a worker process (estimator_worker): with every_window false (live) the newest
+window whenever it is free (a window that arrives while it is busy replaces the one waiting,
+counted in /diagnostics as windows_superseded), with every_window true every window in order.
+Their estimates keep their window's stamp; the executor's thread publishes them.
 
 The joint model depends on the source's AOA (where its image sits on the sensor): the node
 keeps one per cell of an AOA grid (aoa_grid_deg, 2 deg; 0: boresight whatever the AOA), follows
