@@ -32,7 +32,7 @@ from tti_estimator.curve_fit import CurveFitNode  # noqa: E402
 from tti_estimator.fusion import FusionNode  # noqa: E402
 from tti_estimator.param_match import ParamMatchNode  # noqa: E402
 from tti_estimator.tracker import TrackerNode  # noqa: E402
-from tti_msgs.msg import RingSums, UvFrame  # noqa: E402
+from tti_msgs.msg import RingSums, TtiEstimate, UvFrame  # noqa: E402
 from tti_ros.conversions import ns_to_stamp  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -169,6 +169,10 @@ def feed(node, inputs: dict, count: int, seed: int) -> tuple[int, list[str]]:
     return fed, errors
 
 
+#: Statuses the thesis Newton-Raphson ends with on good data it does not converge on
+FIT_OUTCOMES = {TtiEstimate.STATUS_DIVERGED, TtiEstimate.STATUS_SINGULAR, TtiEstimate.STATUS_MAX_ITERATIONS}
+
+
 def good_data(name: str):
     """(topic, message) of good data for the node, and the stamp (ns) of its first full window."""
     if name == "aoa_rings":
@@ -231,9 +235,14 @@ def test_every_node_survives_hostile_messages(name, count):
     published = run["published"]
     first = first_valid(name, published)
     assert first is not None, f"no valid output after good data: {[m for _, m in published][:3]}"
-    if run["window_end_ns"] is not None:  # the estimate of the first full window of good data is valid
-        stamp = published[first][1].header.stamp
-        assert stamp.sec * 10**9 + stamp.nanosec == run["window_end_ns"]
+    if run["window_end_ns"] is not None:  # the first full window of good data is estimated: valid, or
+        # for the hybrid (the thesis Newton-Raphson, which converges on a share of windows: table 4.1)
+        # the fit's own outcome, not a data problem
+        at_end = [msg for topic, msg in published if topic.endswith("/estimate")
+                  and msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == run["window_end_ns"]]
+        assert at_end, "no estimate of the first full window of good data"
+        outcomes = FIT_OUTCOMES if name == "curve_fit_hybrid" else set()
+        assert at_end[0].valid or at_end[0].status in outcomes, (at_end[0].status, at_end[0].message)
     else:  # aoa_rings: a bin of the first 20 frames; tracker: a track from the first estimates
         assert first < 20
     problems = sum(v for k, v in run["diag"].items() if k not in ("frames", "estimates", "published"))
