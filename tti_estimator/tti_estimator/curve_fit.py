@@ -136,8 +136,7 @@ class CurveFitNode(WindowEstimatorNode):
         if self.rings is None or any(self._saturated):
             super()._publish(item)
             return
-        key = (item.stamp_ns, self.window.start_stamp_ns, len(self.window))
-        window = (key, self.window.values()[:, 0], self.window.stamps_ns(), item.integration_time_s)
+        window = (self.window_key(item), self.window.values()[:, 0], self.window.stamps_ns(), item.integration_time_s)
         self._fit_hybrid(self.rings.add_window(item.last_frame_index, window))
 
     def item_added(self, item: RingBin) -> None:
@@ -146,7 +145,8 @@ class CurveFitNode(WindowEstimatorNode):
 
     def _on_rings(self, msg: RingSums) -> None:
         try:
-            item = msg_to_ring_bin(msg, 3, self.cset.settings.ring_radii_deg)
+            radii = self.cset.settings.ring_radii_deg
+            item = msg_to_ring_bin(msg, len(radii), radii)
         except BadMessage as err:
             self.diag.problem(f"bad_ring_message_{err.kind}", f"skipped a malformed ring bin ({err}): no seed from it")
             return

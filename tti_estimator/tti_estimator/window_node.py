@@ -117,7 +117,7 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
         raise NotImplementedError(f"{type(self).__name__} runs no method in a worker")
 
     def _publish(self, item: RingBin) -> None:
-        key = (item.stamp_ns, self.window.start_stamp_ns, len(self.window))
+        key = self.window_key(item)
         start = time.process_time()
         if any(self._saturated):
             est = invalid(self.method_name, Status.SATURATED, "saturated pixels in the window: counts biased low")
@@ -128,6 +128,10 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
         else:
             est = self.estimate(self.window.values(), self.window.stamps_ns(), item.integration_time_s)
         self.publish_result(key, est.with_compute_time(time.process_time() - start))
+
+    def window_key(self, item: RingBin) -> tuple[int, int, int]:
+        """The key of the window ending with item: (last stamp, first stamp, items) [ns, ns, count]."""
+        return item.stamp_ns, self.window.start_stamp_ns, len(self.window)
 
     def publish_result(self, key: tuple[int, int, int], est: TtiEstimate) -> None:
         """Publish the estimate of the window key = (last stamp, first stamp, items) [ns, ns, count]."""
