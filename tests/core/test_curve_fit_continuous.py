@@ -57,27 +57,43 @@ def test_frames_the_model_does_not_describe_are_refused(model):
     assert fit_quietly(fit_continuous, window, gap, model=model).status is Status.BAD_INPUT
 
 
-def _bright_near_estimates(model):
-    from tti_core.evaluation.cases import thesis_small_set
+def _thesis_estimates(model, name: str, reps: int):
+    """A thesis-set case and curve_fit/continuous on its campaign's first reps draws."""
+    from tti_core.evaluation.cases import thesis_set
     from tti_core.evaluation.runner import case_draws, case_means
 
-    case = next(c for c in thesis_small_set() if c.case == "A05-v250-J500-R1000")
-    draws = case_draws(case, case_means(case), 20)
+    case = next(c for c in thesis_set() if c.case == name)
+    draws = case_draws(case, case_means(case), reps)
     return case, [fit_quietly(fit_continuous, w, draws.t_s, model=model) for w in draws.window]
 
 
 def test_a_bright_near_window_of_the_thesis_set_is_estimated(model):
     """ATM 5, 500 mW/sr, 250 m/s at 1000 m (TTI 4 s), the campaign's first 20 draws: each gives an
     estimate (one of them once revisited a ridge point and raised)."""
-    _, estimates = _bright_near_estimates(model)
+    _, estimates = _thesis_estimates(model, "A05-v250-J500-R1000", 20)
     assert all(e.valid for e in estimates), [e.message for e in estimates if not e.valid]
 
 
 def test_a_bright_near_window_of_the_thesis_set_is_calibrated(model):
-    """The same 20 draws, each within 4 of its own standard errors of the truth (max |z| 2.3 on
-    both lanes). When arenas were pruned by their Laplace evidence at the peak, rounding flipped
+    """The same 20 draws, each within 4 of its own standard errors of the truth (max |z| 3.6, 2.3
+    before the peak fits' damped steps; mean z^2 2.7 over the 20, 1.5 before: a bright near window
+    is hard for the ridge quadrature, and the better peaks moved it). When arenas were pruned by their Laplace evidence at the peak, rounding flipped
     which were kept, and on Ubuntu 24.04's numpy draw 7 kept only two confidently wrong ones: 0.9 s
     off with a standard error of 0.062 s (z 14)."""
-    case, estimates = _bright_near_estimates(model)
+    case, estimates = _thesis_estimates(model, "A05-v250-J500-R1000", 20)
+    z = [(e.tti_s - case.tti_s) / e.standard_error_s for e in estimates]
+    assert max(abs(x) for x in z) < 4, np.round(z, 2)
+
+
+def test_a_window_ending_at_the_range_prior_edge_is_fitted(model):
+    """ATM 19, 15 mW/sr, 1000 m/s, the last frame at 100 m (TTI 0.1 s, the range prior's edge), the
+    campaign's first 5 draws: each a valid estimate within 4 of its standard errors of the truth.
+    The window alone hardly sees velocity, ozone or visibility, so the Fisher step was all along
+    those directions; cut to its largest move it left ln T where the lattice's seed put it (0.11 s),
+    no halving went uphill, and all 5 ended MISFIT (deviance 690 to 830 on 20 bins) at 0.1085 s.
+    Damped (Levenberg-Marquardt) steps where the halvings fail reach the peak (measured: deviances
+    8 to 34, |z| up to 3.3)."""
+    case, estimates = _thesis_estimates(model, "A19-v1000-J15-R100", 5)
+    assert all(e.valid and e.status is not Status.MISFIT for e in estimates), [e.message for e in estimates]
     z = [(e.tti_s - case.tti_s) / e.standard_error_s for e in estimates]
     assert max(abs(x) for x in z) < 4, np.round(z, 2)

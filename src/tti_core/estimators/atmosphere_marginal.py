@@ -17,7 +17,8 @@ Per window:
    ln T and ln v in steps COARSE_STEPS) scored by one float64 GEMV; each arena's best point
    seeds a fit.
 2. Fits: Fisher scoring with a backtracking line search in (ln T, ln v, ozone, ln V), all seeds
-   at once, inside the box. Every arena's peak goes on to its ridge: the Laplace evidence at a
+   at once, inside the box; where no halving goes uphill, Levenberg-Marquardt steps (DAMPINGS).
+   Every arena's peak goes on to its ridge: the Laplace evidence at a
    peak is no guide to an arena's mass where the information is near singular (a bright window:
    the same peak's evidence 7 nats apart under numpy 1.26 and 2.x, and an arena it put 7 nats
    below the best held the most ridge mass; cut at 6 nats, the rest gave 4.9 s, standard error
@@ -62,6 +63,11 @@ COARSE_STEPS = (0.1, 0.2)
 #: (1.4 % at sigma = h / 2).
 RESOLVE = np.array([1.0, 1.0, 0.5, 0.5])
 FIT_STEPS, HALVINGS, CONVERGED_SD = 10, 3, 0.02
+#: Levenberg-Marquardt dampings (of the information's diagonal) tried, in turn, where no halving of
+#: the Fisher step goes uphill: where the information is near singular in some coordinates (the
+#: window alone hardly sees velocity, ozone or visibility) the full step is all along those
+#: directions, and once cut to MAX_STEP it leaves the well-determined ln T where it was.
+DAMPINGS = (1e-2, 1.0, 1e2)
 #: Largest step per coordinate (ln T, ln v, ppb, ln V): keeps Fisher scoring in its basin.
 MAX_STEP = np.array([0.3, 0.3, 30.0, 0.5])
 RIDGE_HALF_WIDTH_SD, RIDGE_DROP, RIDGE_POINTS, RIDGE_FITS = 4.0, 8.0, 9, 3
@@ -273,7 +279,8 @@ class Window:
             log_like = log_like + intensity_term(self.n, np.log(total))
         return log_like + theta[:, 0] + 2.0 * theta[:, 1]
 
-    def ascend(self, arena: np.ndarray, theta: np.ndarray, free: np.ndarray, steps: int = FIT_STEPS):
+    def ascend(self, arena: np.ndarray, theta: np.ndarray, free: np.ndarray, steps: int = FIT_STEPS,
+               dampings: tuple[float, ...] = ()):
         """Fisher scoring with backtracking over each point's free coordinates (free: (points, 4)
         bool; the others held, and where ln T is held ln v stays in the box at that ln T), all points
         at once: (theta, evaluation, converged)."""
@@ -294,12 +301,15 @@ class Window:
             done |= np.all((np.abs(step) < CONVERGED_SD * sd) | ~moving_free, axis=1)
             if done.all():
                 break
-            step *= np.minimum(1.0, np.min(MAX_STEP / np.maximum(np.abs(step), 1e-300), axis=1))[:, None]
+            step = _capped(step)
             moving = ~done
-            for _ in range(HALVINGS):
+            for attempt in range(HALVINGS + len(dampings)):
                 idx = np.flatnonzero(moving)
                 if idx.size == 0:
                     break
+                if attempt >= HALVINGS:
+                    step[idx] = _capped(damped_step(ev.information[idx], ev.gradient[idx], moving_free[idx],
+                                                    dampings[attempt - HALVINGS]))
                 trial = clip_to_box(theta[idx] + step[idx], hold_tti)
                 tev = self.evaluate(arena[idx], trial)
                 better = tev.log_post >= ev.log_post[idx]
@@ -309,8 +319,19 @@ class Window:
                     getattr(ev, name)[accepted] = getattr(tev, name)[better]
                 moving[accepted] = False
                 step[moving] /= 2
-            done |= moving  # no step uphill: at the peak to the line search's resolution
+            done |= moving  # no step uphill, halved or damped: at the peak to the line search's resolution
         return theta, ev, done
+
+
+def _capped(step: np.ndarray) -> np.ndarray:
+    """Each point's step scaled down, if need be, so that no coordinate moves more than MAX_STEP."""
+    return step * np.minimum(1.0, np.min(MAX_STEP / np.maximum(np.abs(step), 1e-300), axis=1))[:, None]
+
+
+def damped_step(information: np.ndarray, gradient: np.ndarray, free: np.ndarray, damping: float) -> np.ndarray:
+    """The Levenberg-Marquardt step over each point's free coordinates: (I + damping diag I)^-1 g."""
+    diagonal = np.einsum("pkk->pk", information)[:, :, None] * np.eye(information.shape[-1])
+    return np.einsum("pkl,pl->pk", masked_inverse(information + damping * diagonal, free), gradient * free)
 
 
 def masked_inverse(information: np.ndarray, free: np.ndarray) -> np.ndarray:
@@ -401,7 +422,7 @@ def _peaks(window: Window, arena: np.ndarray, theta: np.ndarray) -> list[Peak]:
     """Each arena's peak: its seeds fitted, the highest kept, with its Laplace evidence (truncated
     by the box)."""
     free = np.ones((arena.size, 4), bool)
-    theta, ev, _ = window.ascend(arena, theta.copy(), free)
+    theta, ev, _ = window.ascend(arena, theta.copy(), free, dampings=DAMPINGS)
     evidence, _ = laplace_mass(ev, theta, free)
     peaks = []
     for k in range(arena.size):
