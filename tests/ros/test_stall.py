@@ -5,11 +5,11 @@ Real time, across processes, at 100 Hz (six 128 x 128 sensors, the imager the es
 models are built for: with fewer pixels their fit test rightly says MISFIT): the ring node is
 stopped (SIGSTOP) for twice as long as its frame queue holds (tti_ros.qos: 3 s), so frames are
 lost whatever the machine's load (a loaded imager may send fewer in the meantime). Afterwards:
-- the frames missing from /uv/window, up to the last one it received, are exactly those aoa_rings
-  counts as `frames_missed` on /diagnostics, and the recorded bag holds that count (it records
-  /diagnostics). Frames still queued for a lagging ring node when the imager exits can go with the
-  imager's process (the compat lane at load once lost the last ones): no node can count those, and
-  at most a queue's worth is allowed;
+- the frames missing from /uv/window are exactly those aoa_rings counts as `frames_missed` on
+  /diagnostics, and the recorded bag holds that count (it records /diagnostics). The last frame's
+  window arrives: the imager waits for its subscribers' acknowledgements before it exits (frames
+  still queued for a lagging ring node once left with its process, uncounted: the compat lane at
+  load lost the last ones);
 - the parameter matcher's first estimate after the gap is at most one window (20 bins, 2 s of
   frames) and a bin after the first frame past it, in stamp time, so a busy machine cannot fail it.
 """
@@ -39,11 +39,8 @@ def frames_missed(status_values) -> int:
     return int({kv.key: kv.value for kv in status_values}.get("frames_missed", 0))
 
 
-QUEUE_FRAMES = 300  # the ring node's frame queue (tti_ros.qos: 3 s)
-
-
 def lost_frames(windows: dict[int, int]) -> list[int]:
-    """Frame indices missing from the windows received, up to the last received."""
+    """Frame indices missing from the windows received."""
     return sorted(set(range(max(windows, default=-1) + 1)) - set(windows))
 
 
@@ -64,11 +61,10 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         "param_match": spawn("tti_estimator", "param_match", "-p", "every_window:=true"),
         "aoa_rings": spawn("tti_estimator", "aoa_rings"),
     }
-    windows, estimates, invalid_estimates, missed_live, reporting, arrived = {}, [], [], [0], set(), [0.0]
+    windows, estimates, invalid_estimates, missed_live, reporting = {}, [], [], [0], set()
 
     def on_window(msg):
         windows[msg.last_frame_index] = stamp_to_ns(msg.header.stamp)
-        arrived[0] = time.monotonic()
 
     with ros_context() as ctx:
         node = rclpy.create_node("stall_monitor", context=ctx)
@@ -104,10 +100,9 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         spin_for(STALL_S)
         procs["aoa_rings"].send_signal(signal.SIGCONT)
         assert spin_for(60, lambda: procs["uv_imager"].poll() is not None)
-        # the last window, or none for 3 s (the imager's exit took the rest), and the count on /diagnostics
-        assert spin_for(20, lambda: (max(windows, default=-1) == N_FRAMES - 1 or time.monotonic() - arrived[0] > 3.0)
-                        and missed_live[0] > 0)
-        assert max(windows) >= N_FRAMES - 1 - QUEUE_FRAMES, f"windows ended at frame {max(windows)}"
+        # the last window, and the count on /diagnostics
+        spin_for(20, lambda: max(windows, default=-1) == N_FRAMES - 1 and missed_live[0] > 0)
+        assert max(windows) == N_FRAMES - 1, f"windows ended at frame {max(windows)}"
         # every_window queues the resumed burst, so the worker may finish it seconds after the last
         # window (on the compat lane at load, not within 2 s): wait for a valid estimate past the gap,
         # then for the next /diagnostics

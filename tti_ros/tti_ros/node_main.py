@@ -40,13 +40,17 @@ from tti_ros.ros_args import ArgumentError, check_ros_args
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 #: After a stop, keep taking queued messages this long before the nodes are destroyed.
 SHUTDOWN_DRAIN_S = 0.3
+#: A finished node's flush() (a publisher waiting for its subscribers' acknowledgements) waits at
+#: most this long: a subscriber that has died must not hold the exit.
+FLUSH_TIMEOUT_S = 10.0
 
 
 def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: float = 0.0) -> None:
     """Spin the nodes in one executor until stop is set, rclpy shuts down, or all finishing nodes
     have been finished for drain_s seconds (for messages still on their way; a node that is
     unfinished again, such as a monitor that sees new work, restarts the drain). A node whose
-    `busy` is True (an estimator worker with windows to do) holds the drain back too."""
+    `busy` is True (an estimator worker with windows to do) holds the drain back too. When the
+    nodes finish, each finishing node's `flush(timeout_s)`, if it has one, runs before the return."""
     executor = SingleThreadedExecutor()
     for node in nodes:
         executor.add_node(node)
@@ -58,6 +62,10 @@ def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: f
         elif drain_until is None:
             drain_until = time.monotonic() + drain_s
         elif time.monotonic() >= drain_until:
+            for node in finishing:
+                flush = getattr(node, "flush", None)
+                if flush is not None:
+                    flush(FLUSH_TIMEOUT_S)
             break
         executor.spin_once(timeout_sec=0.05 if drain_until else 0.1)
     # take what already arrived (a recorder writes messages acknowledged before the signal)

@@ -22,6 +22,7 @@ import math
 import time
 from dataclasses import fields
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -196,6 +197,15 @@ class UvImagerNode(Node):
             self.timer.cancel()
             self.finished = True
             self.get_logger().info(f"engagement done: {self.next_frame} frames")
+
+    def flush(self, timeout_s: float) -> None:
+        """Wait, at most timeout_s, until every subscriber has acknowledged the frames and truths
+        published (reliable QoS): the samples a lagging subscriber has not yet taken leave with this
+        process otherwise, and no node downstream can count them as lost."""
+        for pub in (self.frame_pub, self.truth_pub):
+            if not pub.wait_for_all_acked(Duration(seconds=timeout_s)):
+                self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged the last "
+                                          f"messages within {timeout_s:g} s; exiting without them")
 
     def _truth_msg(self, k: int, stamp_ns: int) -> EngagementTruth:
         truth, sc, atm = self.sim.truth(k), self.sim.scenario, self.sim.atmosphere
