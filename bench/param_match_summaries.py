@@ -27,7 +27,8 @@ from bench_results import machine, write  # noqa: E402
 from param_match_mc import PHYSICS_CELLS, grid_draws, thesis_test_set_entries  # noqa: E402
 
 from tti_core.estimators.param_match.canonical_set import load_canonical_set  # noqa: E402
-from tti_core.estimators.param_match.poisson import INTERVAL_LEVEL, _smoothed_cdf, posterior_quadrature  # noqa: E402
+from tti_core.estimate import INTERVAL_LEVEL  # noqa: E402
+from tti_core.estimators.param_match.poisson import _smoothed_cdf, posterior_quadrature  # noqa: E402
 from tti_core.estimators.param_match.thesis import estimate_exhaustive  # noqa: E402
 
 PRIORS = {"flat": (0.0, 0.0), "1/v": (0.0, -1.0), "1/(R v)": (-1.0, -1.0)}  # powers of R and v

@@ -40,13 +40,11 @@ from dataclasses import dataclass
 
 from scipy.special import erf, ndtri
 
-from .estimate import VALID_STATUSES, ConfidenceKind, Status, TtiEstimate, invalid
+from .estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, VALID_STATUSES, ConfidenceKind, Status, TtiEstimate, invalid
 from .validation import check_positive, check_range
 
 METHOD = "tracker"
-INTERVAL_LEVEL = 0.90
 Z = float(ndtri(0.5 + INTERVAL_LEVEL / 2))  # the interval's half-width in sds
-CONFIDENCE_FRACTION = 0.2  # thesis 5.2.3
 #: Estimates the tracker fuses: the valid ones, and a STREAM_FAULT estimate's one-stream value.
 USABLE = VALID_STATUSES | {Status.STREAM_FAULT}
 MAX_CHAINS = 256

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tti_core.estimate import INTERVAL_LEVEL
+
 from . import figures
 from .cases import THESIS_CELLS, THESIS_INTENSITIES_MW_SR, THESIS_VELOCITIES_MPS
 from .estimators import ESTIMATORS
@@ -33,7 +35,6 @@ THESIS_TABLE_4_1 = {5.0: (40.5, 55.4, 63.3, 67.1), 15.0: (48.1, 65.1, 73.3, 76.8
                     150.0: (65.6, 83.1, 89.0, 91.0), 500.0: (74.7, 89.3, 93.3, 95.1)}
 #: Thesis 5.2.3: CPU seconds per estimate on a DEC Alpha, PM and CF.
 THESIS_CPU_S = {"rings": 1.0, "window": 0.3}
-INTERVAL_LEVEL = 0.90
 #: Largest gzipped per-case results table the report writes (beyond it: the table pooled per cell).
 MAX_TABLE_BYTES = 1_000_000
 #: Columns of NAME_cells.csv.gz: the cell, then metrics.pool's figures.

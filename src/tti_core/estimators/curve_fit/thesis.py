@@ -49,7 +49,7 @@ import math
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from tti_core.estimate import ConfidenceKind, Status, TtiEstimate, invalid
+from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, invalid
 from tti_core.validation import check_int, check_positive, check_range
 
 from .window import FitWindow, prepare_window
@@ -64,7 +64,6 @@ SINGULAR_CONDITION = 1e12
 #: Successive growths of the step (or of the error change) that abort (4.3.4.2): the thesis says
 #: both "generally (though not necessarily monotonically) decrease", so one growth is tolerated.
 ABORT_AFTER_GROWTHS = 2
-INTERVAL_LEVEL = 0.90
 
 
 def local_average(counts: np.ndarray, t_model_s: np.ndarray, below: float,

@@ -60,7 +60,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 from scipy.special import gammaln, ndtr
 
-from tti_core.estimate import ConfidenceKind, Status, TtiEstimate, invalid, log_tti_summary
+from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, invalid, log_tti_summary
 from tti_core.estimators.likelihood import PRESET_PRECISION, check_fit
 from tti_core.physics import constants as c
 from tti_core.physics.atmosphere import N_PRESETS, Atmosphere, preset
@@ -69,7 +69,7 @@ from tti_core.validation import check_range
 from tti_core.streams.annuli import ANNULUS_RADII_DEG
 
 from .model import JointModel, default_model, tables_from_models
-from .poisson import INTERVAL_LEVEL, stream_cells, summarize
+from .poisson import stream_cells, summarize
 from .posterior import MASS_CUT, Cells, marginal_cdf, posterior_cells
 
 METHOD = "joint/continuous_exact"

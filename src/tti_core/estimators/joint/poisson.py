@@ -43,15 +43,13 @@ from dataclasses import replace
 import numpy as np
 from scipy.special import xlogy
 
-from tti_core.estimate import ConfidenceKind, Status, TtiEstimate, invalid
+from tti_core.estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, invalid
 from tti_core.estimators.likelihood import INTENSITY_PRIOR_MW_SR, P_FLOOR, PRESET_PRECISION, check_fit, window_counts
 
 from .model import JointModel, default_model
 from .posterior import Cells, posterior_cells, tti_summary
 
 METHOD = "joint/poisson"
-INTERVAL_LEVEL = 0.90
-CONFIDENCE_FRACTION = 0.2  # thesis 5.2.3: error under 20 % of TTI
 
 
 def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, scored: int,

@@ -51,15 +51,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import xlogy
 
-from tti_core.estimate import ConfidenceKind, Status, TtiEstimate
+from tti_core.estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate
 from tti_core.estimators.likelihood import INTENSITY_PRIOR_MW_SR, PRESET_PRECISION, PRIOR_CONFLICT, check_fit, \
     intensity_term
 from tti_core.estimators.param_match.canonical_set import CanonicalSet
 from tti_core.estimators.param_match.window import prepare
 
 METHOD = "param_match/poisson"
-INTERVAL_LEVEL = 0.90
-CONFIDENCE_FRACTION = 0.2  # thesis 5.2.3 rule of thumb: error under 20 % of TTI
 MASS_CUT = 20.0  # entries below max log-likelihood - MASS_CUT carry < 2e-9 of the mode's mass
 RESOLVE = 1.5  # quadrature step at most (posterior TTI sd) / RESOLVE
 MAX_UPSAMPLE = 16  # at most 16 quadrature steps per grid step
