@@ -1,7 +1,7 @@
 """MISFIT: the goodness-of-fit test's model precisions, its false alarms on clean windows and its
 detections (issue 25 item 2).
 
-Usage: PYTHONPATH=src python bench/bench_misfit.py [--cases N] [--reps R] [--bad N] [--continuous N]
+Usage: PYTHONPATH=src python bench/bench_misfit.py [--cases N] [--reps R] [--bad N] [--continuous N] [--only KEYS]
 Writes bench/results/misfit.json. One core, seeded: a rerun gives the same counts.
 
 Model precision (likelihood.PRESET_PRECISION, GROWTH_PRECISION): --atmospheres atmospheres drawn
@@ -48,6 +48,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"  # one core, set before numpy loads BLAS
 
 import argparse  # noqa: E402
+import json  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -75,7 +76,7 @@ from tti_core.tracking import USABLE  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from bench_results import machine, write  # noqa: E402
+from bench_results import RESULTS, machine, write  # noqa: E402
 
 #: estimator key -> (the data its test sees, the fitted parameters and precision its check_fit call names)
 TESTED = {"pm-poisson": ("rings", 4, PRESET_PRECISION), "cf-profile": ("window", 3, GROWTH_PRECISION),
@@ -186,6 +187,17 @@ def summary(counts: dict) -> dict:
             "misfit_rate_without_precision": counts["misfit_without_precision"] / n}
 
 
+def merged(previous: dict, rerun: dict, keys: tuple) -> dict:
+    """previous with rerun's entries for keys in place of its own, the rerun's time and machine in "reruns"."""
+    result = dict(previous)
+    for part in ("clean", "offgrid_clean", "world_clean", "bad"):
+        result[part] = {**previous[part], **rerun[part]}
+    result["reruns"] = previous.get("reruns", []) + [
+        {"keys": list(keys), "wall_s": rerun["wall_s"], "machine_before": rerun["machine_before"],
+         "machine_after": rerun["machine_after"]}]
+    return result
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=2000, help="thesis cases of the clean windows")
@@ -203,50 +215,63 @@ def main() -> int:
     parser.add_argument("--offgrid", type=int, default=315, help="offgrid cases of the off-preset clean windows")
     parser.add_argument("--atmospheres", type=int, default=30, help="atmospheres of the model precision")
     parser.add_argument("--seed", type=int, default=25)
+    parser.add_argument("--only", default="", help="comma-separated estimator keys to rerun, with the other options "
+                                                   "as the last full run had them; the other keys and the model "
+                                                   "precision are kept from bench/results/misfit.json (for a change "
+                                                   "that touches only these estimators)")
     opts = parser.parse_args()
+    keys = tuple(opts.only.split(",")) if opts.only else tuple(TESTED)
+    if set(keys) - set(TESTED):
+        parser.error(f"--only: unknown keys {sorted(set(keys) - set(TESTED))}; known: {', '.join(TESTED)}")
+    fast = [key for key in FAST if key in keys]
+    continuous = [key for key in CONTINUOUS if key in keys]
+    exact = ["joint-cont-exact"] if "joint-cont-exact" in keys else []
+    previous = json.loads((RESULTS / "misfit.json").read_text()) if opts.only else None
     before = machine()
     started = time.perf_counter()
-    precision = model_precision(opts.atmospheres, opts.seed)
+    precision = previous["model_precision"] if previous else model_precision(opts.atmospheres, opts.seed)
     print(f"model precision: {precision}", flush=True)
     rng = np.random.default_rng(opts.seed)
     every = thesis_set()
     cases = [every[i] for i in rng.choice(len(every), opts.cases, replace=False)]
-    clean = {key: {} for key in TESTED}
+    clean = {key: {} for key in keys}
+    limits = {**{key: opts.continuous for key in continuous}, **{key: opts.exact for key in exact}}
     for i, case in enumerate(cases):
+        if not fast and all(clean[key].get("windows", 0) >= limit for key, limit in limits.items()):
+            break  # the capped estimators are done and no uncapped one runs
         means = case_means(case)
         draws = case_draws(case, means, opts.reps)
-        for key in FAST:
+        for key in fast:
             tally(key, draws, opts.reps, clean[key])
-        for key in CONTINUOUS:
-            tally_first(key, draws, opts.reps, opts.continuous, clean[key])
-        tally_first("joint-cont-exact", draws, opts.reps, opts.exact, clean["joint-cont-exact"])
+        for key, limit in limits.items():
+            tally_first(key, draws, opts.reps, limit, clean[key])
         if i % 100 == 99:
             print(f"clean: {i + 1} cases, {time.perf_counter() - started:.0f} s", flush=True)
-    off = {key: {} for key in FAST}
+    off = {key: {} for key in fast}
     offgrid = offgrid_set()
-    for i in rng.choice(len(offgrid), min(opts.offgrid, len(offgrid)), replace=False):
+    for i in rng.choice(len(offgrid), min(opts.offgrid, len(offgrid)), replace=False) if fast else ():
         draws = case_draws(offgrid[i], case_means(offgrid[i]), 2)
-        for key in FAST:
+        for key in fast:
             tally(key, draws, 2, off[key])
     print(f"offgrid: done, {time.perf_counter() - started:.0f} s", flush=True)
-    world = {key: {} for key in CONTINUOUS}
-    for case in world_set()[:opts.world]:
+    world = {key: {} for key in continuous}
+    for case in world_set()[:opts.world] if continuous else ():
         draws = case_draws(case, case_means(case), 4)
-        for key in CONTINUOUS:
+        for key in continuous:
             tally(key, draws, 4, world[key])
     print(f"world: done, {time.perf_counter() - started:.0f} s", flush=True)
-    bad = {key: {kind: {} for kind in BAD_KINDS} for key in TESTED}
+    bad = {key: {kind: {} for kind in BAD_KINDS} for key in keys}
+    bad_limits = {**{key: opts.continuous_bad for key in continuous}, **{key: opts.exact_bad for key in exact}}
     bad_reps = 5
     for kind in BAD_KINDS:
         kind_rng = np.random.default_rng([opts.seed, BAD_KINDS.index(kind)])
         picks = kind_rng.choice(len(cases), (math.ceil(opts.bad / bad_reps), 2))
         for j, (a, b) in enumerate(picks):
             draws = bad_draws(kind, cases[a], cases[b], case_means(cases[a]), bad_reps, kind_rng)
-            for key in FAST:
+            for key in fast:
                 tally(key, draws, bad_reps, bad[key][kind])
-            for key in CONTINUOUS:
-                tally_first(key, draws, bad_reps, opts.continuous_bad, bad[key][kind])
-            tally_first("joint-cont-exact", draws, bad_reps, opts.exact_bad, bad["joint-cont-exact"][kind])
+            for key, limit in bad_limits.items():
+                tally_first(key, draws, bad_reps, limit, bad[key][kind])
         print(f"{kind}: done, {time.perf_counter() - started:.0f} s", flush=True)
     result = {
         "what": "MISFIT statuses on clean simulated windows (false alarms) and on hostile sums and sensor "
@@ -255,15 +280,17 @@ def main() -> int:
         "clean_windows_from": f"{opts.cases} thesis-set cases x {opts.reps} repetitions, seed {opts.seed} "
                               f"({', '.join(CONTINUOUS)}: the first {opts.continuous} windows; joint-cont-exact: "
                               f"the first {opts.exact})",
-        "clean": {key: summary(clean[key]) for key in TESTED},
-        "offgrid_clean": {key: summary(off[key]) for key in FAST},
+        "clean": {key: summary(clean[key]) for key in keys},
+        "offgrid_clean": {key: summary(off[key]) for key in fast},
         "world_clean_from": f"the first {opts.world} world-set cases x 4 repetitions, each on its AOA cell's model",
-        "world_clean": {key: summary(world[key]) for key in CONTINUOUS},
-        "bad": {key: {kind: summary(bad[key][kind]) for kind in BAD_KINDS} for key in TESTED},
+        "world_clean": {key: summary(world[key]) for key in continuous},
+        "bad": {key: {kind: summary(bad[key][kind]) for kind in BAD_KINDS} for key in keys},
         "wall_s": time.perf_counter() - started, "machine_before": before, "machine_after": machine(),
     }
+    if previous:
+        result = merged(previous, result, keys)
     out = write("misfit", result)
-    for key in TESTED:
+    for key in keys:
         c = result["clean"][key]
         print(f"{key:16} clean: {c['misfit']} of {c['windows']} MISFIT (rate {c['misfit_rate']:.2g}, 95 % upper "
               f"{c['misfit_rate_upper_95']:.2g}; without the model precision {c['misfit_without_precision']})")
