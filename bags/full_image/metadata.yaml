@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 2980000000
+    nanoseconds: 2990000000
   starting_time:
-    nanoseconds_since_epoch: 1000020000000
+    nanoseconds_since_epoch: 1000010000000
   message_count: 1128
   topics_with_message_count:
   - topic_metadata:
@@ -498,9 +498,9 @@ rosbag2_bagfile_information:
   files:
   - path: full_image_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1000020000000
+      nanoseconds_since_epoch: 1000010000000
     duration:
-      nanoseconds: 2980000000
+      nanoseconds: 2990000000
     message_count: 1128
   custom_data: null
   ros_distro: jazzy

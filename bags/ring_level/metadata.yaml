@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 8690000000
+    nanoseconds: 8700000000
   starting_time:
-    nanoseconds_since_epoch: 1000020000000
+    nanoseconds_since_epoch: 1000010000000
   message_count: 3034
   topics_with_message_count:
   - topic_metadata:
@@ -476,9 +476,9 @@ rosbag2_bagfile_information:
   files:
   - path: ring_level_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1000020000000
+      nanoseconds_since_epoch: 1000010000000
     duration:
-      nanoseconds: 8690000000
+      nanoseconds: 8700000000
     message_count: 3034
   custom_data: null
   ros_distro: jazzy
