@@ -10,11 +10,14 @@ from dataclasses import dataclass, replace
 from enum import IntEnum
 
 import numpy as np
+from scipy.special import erf, ndtri
 
 NAN = math.nan
 #: The interval every estimator reports, and the band of its confidence (thesis 5.2.3: 20 %).
 INTERVAL_LEVEL = 0.90
 CONFIDENCE_FRACTION = 0.2
+#: The half-width of a Gaussian's INTERVAL_LEVEL interval in sds (1.645).
+GAUSSIAN_HALF_WIDTH_SD = float(ndtri(0.5 + INTERVAL_LEVEL / 2))
 
 
 class Status(IntEnum):
@@ -88,6 +91,14 @@ def invalid(method: str, status: Status, message: str, **fields) -> TtiEstimate:
     if status in VALID_STATUSES:
         raise ValueError(f"status {status.name} is a valid status; an invalid estimate needs another")
     return TtiEstimate(method=method, status=status, message=message, **fields)
+
+
+def gaussian_summary(tti_s: float, sd_s: float) -> tuple[float, float, float]:
+    """(lower, upper) TTI of the equal-tailed interval and P(|T - tti_s| <= CONFIDENCE_FRACTION |tti_s|)
+    when T is Gaussian with mean tti_s and sd sd_s (the confidence is NaN unless sd_s > 0)."""
+    half_width = GAUSSIAN_HALF_WIDTH_SD * sd_s
+    confidence = float(erf(CONFIDENCE_FRACTION * abs(tti_s) / (sd_s * math.sqrt(2.0)))) if sd_s > 0 else NAN
+    return tti_s - half_width, tti_s + half_width, confidence
 
 
 def interval_and_band(knots: np.ndarray, cdf: np.ndarray, mean: float, interval_level: float = INTERVAL_LEVEL,

@@ -38,13 +38,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.special import erf, ndtri
-
-from .estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, VALID_STATUSES, ConfidenceKind, Status, TtiEstimate, invalid
+from .estimate import INTERVAL_LEVEL, VALID_STATUSES, ConfidenceKind, Status, TtiEstimate, gaussian_summary, invalid
 from .validation import check_positive, check_range
 
 METHOD = "tracker"
-Z = float(ndtri(0.5 + INTERVAL_LEVEL / 2))  # the interval's half-width in sds
 #: Estimates the tracker fuses: the valid ones, and a STREAM_FAULT estimate's one-stream value.
 USABLE = VALID_STATUSES | {Status.STREAM_FAULT}
 MAX_CHAINS = 256
@@ -179,9 +176,9 @@ class TtiTracker:
             return invalid(METHOD, Status.INSUFFICIENT_DATA, "track coasted longer than lost_after_s without data")
         tti = chain.intercept_s - self._seconds(int(stamp_ns))
         sd = math.sqrt(1.0 / chain.information + self._inflation(chain, int(stamp_ns)))
-        confidence = float(erf(CONFIDENCE_FRACTION * abs(tti) / (sd * math.sqrt(2.0))))
+        lower, upper, confidence = gaussian_summary(tti, sd)
         return TtiEstimate(method=METHOD, status=Status.TRACK_RESET if self._fresh else Status.OK,
                            message=f"{chain.windows} disjoint windows fused", tti_s=tti, iterations=chain.windows,
-                           standard_error_s=sd, interval_lower_s=tti - Z * sd, interval_upper_s=tti + Z * sd,
+                           standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper,
                            interval_level=INTERVAL_LEVEL, confidence=confidence,
                            confidence_kind=ConfidenceKind.POSTERIOR_20PCT)

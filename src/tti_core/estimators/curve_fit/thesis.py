@@ -47,9 +47,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import ndtr, ndtri
 
-from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, invalid
+from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, gaussian_summary, invalid
 from tti_core.validation import check_int, check_positive, check_range
 
 from .window import FitWindow, prepare_window
@@ -193,10 +192,9 @@ def fit_thesis(counts, t_s, *, frame_period_s: float = 0.01, zeta: float = 1.0,
             return invalid(METHOD, status, message, iterations=iterations, fit_cost=eps)
         tti_s = p[2] / zeta  # eq. 4.29
         se_s = _uncertainty(p, window, t, w) / zeta
-    half_width = ndtri(0.5 + INTERVAL_LEVEL / 2) * se_s
-    confidence = float(2.0 * ndtr(0.2 * abs(tti_s) / se_s) - 1.0) if se_s > 0 else math.nan
+    lower, upper, confidence = gaussian_summary(float(tti_s), float(se_s))
     return TtiEstimate(method=METHOD, status=Status.OK, message=message, tti_s=float(tti_s),
                        iterations=iterations, standard_error_s=se_s,
-                       interval_lower_s=max(tti_s - half_width, 0.0), interval_upper_s=tti_s + half_width,
+                       interval_lower_s=max(lower, 0.0), interval_upper_s=upper,
                        interval_level=INTERVAL_LEVEL, confidence=confidence,
                        confidence_kind=ConfidenceKind.POSTERIOR_20PCT, fit_cost=eps)
