@@ -70,11 +70,11 @@ class TtiEstimate:
     standard_error_s: float = NAN
     interval_lower_s: float = NAN
     interval_upper_s: float = NAN
-    interval_level: float = 0.90
+    interval_level: float = INTERVAL_LEVEL
     confidence: float = NAN
     confidence_kind: ConfidenceKind = ConfidenceKind.NONE
     fit_cost: float = NAN
-    compute_time_s: float = NAN
+    compute_time_s: float = NAN  # CPU seconds of this process (time.process_time), as the message defines it
 
     @property
     def valid(self) -> bool:

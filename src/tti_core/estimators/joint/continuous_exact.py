@@ -397,11 +397,11 @@ def estimate_joint_continuous(rings, window, model: ContinuousModel | None = Non
     (n_bins * 10,), either may be None: as joint.estimate_joint (same statuses and faults), with the
     atmosphere continuous (module docstring). The message names the fitted atmosphere, or why
     joint/poisson's value is given."""
-    start = time.perf_counter()
+    start = time.process_time()
     parts = posterior_parts(rings, window, model)
     estimate = parts if isinstance(parts, TtiEstimate) else parts.estimate(preset_prior_mass)
     return check_fit(estimate, stream_cells(rings, window)[1], 6, PRESET_PRECISION).with_compute_time(  # J T v O3 V arena
-        time.perf_counter() - start)
+        time.process_time() - start)
 
 
 def posterior_parts(rings, window, model: ContinuousModel | None = None) -> TwoParts | TtiEstimate:

@@ -138,7 +138,7 @@ def estimate_joint(rings, window, model: JointModel | None = None) -> TtiEstimat
     STREAM_FAULT, with the estimate of the other stream alone in the value fields and the
     reason in the message. Neither: BAD_INPUT (or NO_SIGNAL when the data are all zero).
     """
-    start = time.perf_counter()
+    start = time.process_time()
     model = model or default_model()
     mode, counts, fault = stream_cells(rings, window, model.n_bins)
     if not mode:
@@ -150,4 +150,4 @@ def estimate_joint(rings, window, model: JointModel | None = None) -> TtiEstimat
     estimate = summarize(model, mode, counts, cells, scored, intensity)
     if fault:
         estimate = replace(estimate, status=Status.STREAM_FAULT, message=fault)
-    return check_fit(estimate, counts, 4, PRESET_PRECISION).with_compute_time(time.perf_counter() - start)  # atm, T, v, J
+    return check_fit(estimate, counts, 4, PRESET_PRECISION).with_compute_time(time.process_time() - start)  # atm, T, v, J

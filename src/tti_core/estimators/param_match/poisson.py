@@ -89,7 +89,7 @@ class Quadrature:
 
 def estimate_poisson(z, cset: CanonicalSet | None = None) -> TtiEstimate:
     """Posterior-mean TTI with interval and confidence from the multinomial likelihood."""
-    start = time.perf_counter()
+    start = time.process_time()
     prepared = prepare(METHOD, z, cset)
     if isinstance(prepared, TtiEstimate):
         return prepared
@@ -106,7 +106,7 @@ def estimate_poisson_batch(windows, cset: CanonicalSet | None = None) -> list[Tt
     likelihood's every-entry scores come from one float64 GEMM instead of a GEMV per window).
     compute_time_s is each window's share of the batch's screening plus its own work.
     """
-    start = time.perf_counter()
+    start = time.process_time()
     prepared = [prepare(METHOD, z, cset) for z in windows]
     valid = [i for i, p in enumerate(prepared) if not isinstance(p, TtiEstimate)]
     if not valid:
@@ -119,10 +119,10 @@ def estimate_poisson_batch(windows, cset: CanonicalSet | None = None) -> list[Tt
     del screens
     flat = [k for k, b in enumerate(bounds) if _candidates(b, b.level).size > cset.n_entries // 4]
     every = dict(zip(flat, _every_shape_score(cset, counts[flat].T).T)) if flat else {}
-    shared_s = (time.perf_counter() - start) / len(valid)
+    shared_s = (time.process_time() - start) / len(valid)
     out = list(prepared)
     for k, i in enumerate(valid):
-        begun = time.perf_counter() - shared_s
+        begun = time.process_time() - shared_s
         quad = posterior_quadrature(cset, counts[k], bounds=bounds[k], every=every.get(k))
         out[i] = _summary(cset, counts[k], quad, begun)
     return out
@@ -401,5 +401,5 @@ def _summary(cset: CanonicalSet, counts, quad: Quadrature, start: float) -> TtiE
         confidence=float(np.clip(band[1] - band[0], 0.0, 1.0)),
         confidence_kind=ConfidenceKind.POSTERIOR_20PCT,
         fit_cost=deviance,
-        compute_time_s=time.perf_counter() - start,
+        compute_time_s=time.process_time() - start,
     ), counts, n_fitted=4, precision=PRESET_PRECISION)

@@ -47,7 +47,7 @@ FLOAT32_SLACK = 1e-5  # entries within this (times |z|) of the float32 best are 
 
 def estimate_exhaustive(z, cset: CanonicalSet | None = None) -> TtiEstimate:
     """Best entry of the whole set by eq. 3.8 (the sequential search of 3.4)."""
-    start = time.perf_counter()
+    start = time.process_time()
     prepared = prepare(METHOD_EXHAUSTIVE, z, cset)
     if isinstance(prepared, TtiEstimate):
         return prepared
@@ -61,7 +61,7 @@ def estimate_exhaustive(z, cset: CanonicalSet | None = None) -> TtiEstimate:
 def estimate_coarse_to_fine(z, cset: CanonicalSet | None = None, stride: int = STRIDE, keep: int = KEEP,
                             abort_after: int = ABORT_AFTER) -> TtiEstimate:
     """Best entry found by the coarse-to-fine search with abort conditions (3.4.1, 3.4.2)."""
-    start = time.perf_counter()
+    start = time.process_time()
     prepared = prepare(METHOD, z, cset)
     if isinstance(prepared, TtiEstimate):
         return prepared
@@ -153,5 +153,5 @@ def _estimate(method: str, cset: CanonicalSet, counts: np.ndarray, best: int, sc
         iterations=int(scored),
         confidence_kind=ConfidenceKind.NONE,
         fit_cost=float(np.arccos(cosine)),  # omega of eq. 3.6, radians
-        compute_time_s=time.perf_counter() - start,
+        compute_time_s=time.process_time() - start,
     )
