@@ -3,8 +3,10 @@ silently, estimates back within one window.
 
 Real time, across processes, at 100 Hz (six 128 x 128 sensors, the imager the estimators'
 models are built for: with fewer pixels their fit test rightly says MISFIT): the ring node is
-stopped (SIGSTOP) for twice as long as its frame queue holds (tti_ros.qos: 3 s), so frames are
-lost whatever the machine's load (a loaded imager may send fewer in the meantime). Afterwards:
+stopped (SIGSTOP) until the imager has sent twice as many frames as its frame queue holds
+(tti_ros.qos: 300), so frames are lost whatever the machine's load: 6 s on an idle machine, longer
+when a loaded imager falls behind (a fixed 6 s lost only 76 frames beside a second test process and
+a benchmark). Afterwards:
 - the frames missing from /uv/window are exactly those aoa_rings counts as `frames_missed` on
   /diagnostics, and the recorded bag holds that count (it records /diagnostics). The last frame's
   window arrives: the imager waits for its subscribers' acknowledgements before it exits (frames
@@ -26,11 +28,12 @@ from rclpy.serialization import deserialize_message  # noqa: E402
 
 from rostools import ros_context, spawn, stop  # noqa: E402
 from tti_ros.bagio import read_bag  # noqa: E402
-from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
+from tti_msgs.msg import EngagementTruth, RingSums, TtiEstimate  # noqa: E402
 from tti_ros.conversions import stamp_to_ns  # noqa: E402
 
 pytestmark = pytest.mark.ros
-STALL_S = 6.0  # twice the 3 s frame queue: about 300 frames are lost (at least 100 asserted)
+STALL_FRAMES = 600  # frames the imager sends while aoa_rings is stopped: twice its queue, about 300 lost
+STALL_MAX_S = 30.0  # (at least 100 lost asserted)
 WINDOW_S, BIN_S = 2.0, 0.1
 N_FRAMES = 1200  # 12 s at 100 Hz: 4500 m to 900 m at 300 m/s
 
@@ -61,7 +64,7 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         "param_match": spawn("tti_estimator", "param_match", "-p", "every_window:=true"),
         "aoa_rings": spawn("tti_estimator", "aoa_rings"),
     }
-    windows, estimates, invalid_estimates, missed_live, reporting = {}, [], [], [0], set()
+    windows, estimates, invalid_estimates, missed_live, reporting, sent = {}, [], [], [0], set(), [-1]
 
     def on_window(msg):
         windows[msg.last_frame_index] = stamp_to_ns(msg.header.stamp)
@@ -81,6 +84,8 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
                     missed_live[0] = frames_missed(status.values)
 
         node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+        # the imager's progress while the ring node is stopped: its truth carries each frame's index
+        node.create_subscription(EngagementTruth, "/tti/truth", lambda m: sent.__setitem__(0, m.frame_index), 300)
 
         def spin_for(seconds, until=lambda: False):
             end = time.monotonic() + seconds
@@ -97,7 +102,8 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
                                    "-p", "wait_for_subscribers:=1", "-p", "start_delay_s:=1.0")
         assert spin_for(60, lambda: len(windows) >= 250), "the pipeline never got going"
         procs["aoa_rings"].send_signal(signal.SIGSTOP)
-        spin_for(STALL_S)
+        stopped_at = sent[0]
+        spin_for(STALL_MAX_S, lambda: sent[0] - stopped_at >= STALL_FRAMES)
         procs["aoa_rings"].send_signal(signal.SIGCONT)
         assert spin_for(60, lambda: procs["uv_imager"].poll() is not None)
         # the last window, and the count on /diagnostics
