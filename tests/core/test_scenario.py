@@ -43,3 +43,9 @@ def test_unreadable_file_names_the_file(tmp_path):
     path.write_text("- not\n- a mapping\n")
     with pytest.raises(ValueError, match="bad.yaml: expected a mapping"):
         load_scenario(path)
+
+
+def test_the_atmosphere_is_labelled_by_preset_or_by_its_values():
+    assert Scenario(atmosphere=5).atmosphere_label == "preset 5"
+    explicit = Scenario(atmosphere=0, ozone_ppb=25.0, visibility_km=12.0, arena="rural")
+    assert explicit.atmosphere_label == "ozone 25 ppb, visibility 12 km, rural"

@@ -262,7 +262,7 @@ def main(args=None) -> int:
     monitor_kwargs = {"namespace": namespace} if namespace != "/" else {}
     make_monitor = lambda: monitors.append(Monitor(families, **monitor_kwargs)) or monitors[-1]  # noqa: E731
     print(f"demo: {scenario.intensity_mw_sr:g} mW/sr closing at {scenario.velocity_mps:g} m/s from "
-          f"{scenario.start_range_m_effective:g} m, atmosphere {scenario.atmosphere or 'explicit'}, "
+          f"{scenario.start_range_m_effective:g} m, {scenario.atmosphere_label}, "
           f"{'as fast as possible' if opts.fast else 'real time'}", flush=True)
     if opts.monitor:  # the nodes are someone else's: the ROS arguments (a launch file's) name and place the monitor
         code = run(make_monitor)
@@ -277,7 +277,7 @@ def main(args=None) -> int:
         return code or 1
     write_csv(rows, os.path.join(out, "estimates.csv"))
     plot(rows, families, os.path.join(out, "estimates.png"),
-         f"{scenario.intensity_mw_sr:g} mW/sr, {scenario.velocity_mps:g} m/s, atmosphere {scenario.atmosphere}")
+         f"{scenario.intensity_mw_sr:g} mW/sr, {scenario.velocity_mps:g} m/s, {scenario.atmosphere_label}")
     print("\n".join(["", "over the run:"] + summarize(rows, families)))
     print(f"\nwritten: {bag}/ (rosbag2 MCAP), {out}/estimates.csv, {out}/estimates.png")
     return code

@@ -104,6 +104,13 @@ class Scenario:
             span_s = min(span_s, self.duration_s)
         return int(math.floor(span_s * self.frame_rate_hz + 1e-9)) + 1
 
+    @property
+    def atmosphere_label(self) -> str:
+        """The atmosphere as a reader wants it: 'preset 5', or 'ozone 25 ppb, visibility 12 km, rural'."""
+        if self.atmosphere:
+            return f"preset {self.atmosphere}"
+        return f"ozone {self.ozone_ppb:g} ppb, visibility {self.visibility_km:g} km, {self.arena}"
+
     def make_atmosphere(self):
         """The tti_core.physics.atmosphere.Atmosphere: the preset, or the explicit values."""
         from tti_core.physics.atmosphere import Atmosphere, preset
