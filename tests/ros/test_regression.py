@@ -80,7 +80,7 @@ def test_a_perturbed_estimator_fails_the_regression(monkeypatch):
     """A bias of a tenth of each estimate's own standard error (5 x the tolerance) is caught in
     the perturbed estimator (param_match/poisson, on the executor's thread: a worker process's
     estimator cannot be patched from here), and only there."""
-    from tti_core.estimators.param_match.dispatch import ESTIMATORS as MATCHERS
+    from tti_core.estimators.param_match.dispatch import MATCHERS
     original = MATCHERS["param_match/poisson"]
 
     def biased(*args, **kwargs):
@@ -146,3 +146,20 @@ def test_the_continuous_estimators_are_held_to_their_quadrature_precision():
     got[key_e].tti_s = 3.16 + 2 * 0.0085
     got[key_e].status = 11
     assert differences(want, got) == ["/tti/fusion/estimate @1: status 0 -> 11", "/tti/fusion/estimate @1: tti_s 3.16 -> 3.177"]
+
+
+def test_the_tracker_is_held_to_its_continuous_inputs_precision():
+    """The tracker fuses joint/continuous estimates: a TTI 3 % of its sigma apart (measured
+    between the reference bag and a CI replay) passes; its message (the windows fused) and a 2 sigma bias do not."""
+    key_e, key_c = ("/tti/track/estimate", 1), ("/tti/track/confidence", 1)
+    want = {key_e: _message(TtiEstimate, method="tracker", valid=True, tti_s=5.0936, message="3 disjoint windows fused",
+                            iterations=3),
+            key_c: _message(TtiConfidence, standard_error_s=0.70, interval_upper_s=6.2405)}
+    got = {key_e: _message(TtiEstimate, method="tracker", valid=True, tti_s=5.0725, message="3 disjoint windows fused",
+                           iterations=3),
+           key_c: _message(TtiConfidence, standard_error_s=0.70, interval_upper_s=6.2012)}
+    assert differences(want, got) == []
+    got[key_e].tti_s = 6.4936  # 2 sigma later
+    got[key_e].message = "4 disjoint windows fused"
+    assert differences(want, got) == ["/tti/track/estimate @1: message '3 disjoint windows fused' -> "
+                                      "'4 disjoint windows fused'", "/tti/track/estimate @1: tti_s 5.0936 -> 6.4936"]

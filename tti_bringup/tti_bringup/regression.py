@@ -36,6 +36,14 @@ range, velocity and intensity (the best arena peak's, which can move to another 
 the same evidence: a range 6 % and an intensity 20 % apart on the compat lane) and every number of
 an invalid estimate (a MISFIT's best fit of data the model cannot give, for diagnosis only);
 status, validity and every other discrete field still are.
+
+The tracker (TRACKED_QUADRATURE_METHODS) fuses the fusion node's joint/continuous estimates, so
+its numbers carry their quadrature precision: measured between the reference bag and a
+fresh-clone CI replay on this machine kind, its TTI 3 % of its own sigma apart where every input
+agreed within tolerance (its sigma is that of
+several fused windows, smaller than each input's). Its TTI-scale fields and confidence are
+compared as the quadrature methods'; its message and iterations (the windows it fused) and every
+other discrete field exactly.
 """
 from __future__ import annotations
 
@@ -50,6 +58,7 @@ ROUNDING_REL = 1e-6
 #: Not compared: CPU time differs on every run.
 IGNORED = frozenset({"compute_time_s"})
 QUADRATURE_METHODS = frozenset({"param_match/continuous", "joint/continuous", "curve_fit/continuous"})
+TRACKED_QUADRATURE_METHODS = frozenset({"tracker"})
 QUADRATURE_SIGMA_FRACTION = 1.0
 QUADRATURE_CONFIDENCE_ABS = 0.1
 QUADRATURE_COST_REL = 0.005
@@ -102,7 +111,9 @@ def differences(want: dict, got: dict) -> list[str]:
         sigma = sigma_of(want, key)
         estimate = want.get((key[0].rsplit("/", 1)[0] + "/estimate", key[1]))
         tti_s = getattr(estimate, "tti_s", math.nan)
-        quadrature = getattr(estimate, "method", "") in QUADRATURE_METHODS
+        method = getattr(estimate, "method", "")
+        quadrature = method in QUADRATURE_METHODS
+        quadrature_floats = quadrature or method in TRACKED_QUADRATURE_METHODS
         for name in want[key].get_fields_and_field_types():
             a, b = getattr(want[key], name), getattr(got[key], name)
             if name in (QUADRATURE_IGNORED if quadrature else IGNORED) or a == b:
@@ -110,7 +121,7 @@ def differences(want: dict, got: dict) -> list[str]:
             if name == "iterations" and _iterations_match(a, b):
                 continue
             if isinstance(a, float) and ((quadrature and not getattr(estimate, "valid", True))
-                                         or _floats_match(name, a, b, sigma, tti_s, quadrature)):
+                                         or _floats_match(name, a, b, sigma, tti_s, quadrature_floats)):
                 continue
             out.append(f"{key[0]} @{key[1]}: {name} {a!r} -> {b!r}")
     return out
