@@ -3,11 +3,10 @@ estimators, and calibration, on the thesis cells and the off-grid set.
 
 Usage: python bench/joint_campaign.py SET [--reps N] [--out PATH]    (SET: thesis-cells | offgrid)
 Runs the evaluation's own chunks (same draws, same metrics as tti-eval) in this process for the
-estimators joint (registered here at run time: see the lines in docs/joint_tracker.md), pm-poisson
-and cf-profile, and writes per-case rows and the summary to bench/results/joint_campaign_SET.json:
-the fraction of cases where the joint rms is below both others', the joint's pooled 90 % coverage
-(with its Clopper-Pearson interval), the fraction of cases whose coverage lies in the binomial
-99 % band of 0.9, and the rms ratios.
+estimators joint, pm-poisson and cf-profile, and writes per-case rows and the summary to
+bench/results/joint_campaign_SET.json: the fraction of cases where the joint rms is below both
+others', the joint's pooled 90 % coverage (with its Clopper-Pearson interval), the fraction of
+cases whose coverage lies in the binomial 99 % band of 0.9, and the rms ratios.
 """
 import os
 
@@ -22,21 +21,12 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from tti_core.estimators.joint.poisson import METHOD  # noqa: E402
 from tti_core.estimators.param_match.canonical_set import current_physics_hash  # noqa: E402
 from tti_core.evaluation.cases import named_set, with_reps  # noqa: E402
-from tti_core.evaluation.estimators import ESTIMATORS, Estimator  # noqa: E402
-from tti_core.evaluation.joint_eval import estimate_joint_draws  # noqa: E402
 from tti_core.evaluation.runner import chunks, evaluate_chunk  # noqa: E402
 
 KEYS = ("joint", "pm-poisson", "cf-profile")
 RESULTS = Path(__file__).parent / "results"
-
-
-def register() -> None:
-    """The registry entry of the joint estimator (the evaluation engineer's file holds the registry)."""
-    ESTIMATORS.setdefault("joint", Estimator("joint", METHOD, "both", "Joint rings + window", False,
-                                             estimate_joint_draws))
 
 
 def summary(rows: list[dict]) -> dict:
@@ -70,7 +60,6 @@ def main(argv=None) -> int:
     parser.add_argument("--reps", type=int, default=None, help="repetitions per case (default: the set's)")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
-    register()
     cases = with_reps(named_set(args.set), args.reps)
     start = time.perf_counter()
     rows, seconds, calls = [], {}, {}

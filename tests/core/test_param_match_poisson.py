@@ -9,7 +9,7 @@ import pytest
 
 from param_match_toy import BAD_WINDOWS, toy_set, toy_window
 from tti_core.estimate import ConfidenceKind, Status
-from tti_core.estimators.param_match.dispatch import ESTIMATORS, estimate
+from tti_core.estimators.param_match.dispatch import MATCHERS, estimate
 from tti_core.estimators.likelihood import intensity_term
 from tti_core.estimators.param_match.poisson import (MASS_CUT, _candidates, _entries_with_mass, _gemm_bounds,
                                                      estimate_poisson, estimate_poisson_batch)
@@ -112,7 +112,7 @@ def test_bad_windows_give_an_invalid_estimate(window, status, recwarn):
 def test_estimators_by_method_name():
     window = toy_window(4, 500, 2000, 50)
     untimed = lambda est: replace(est, compute_time_s=0.0)
-    for method, estimator in ESTIMATORS.items():
+    for method, estimator in MATCHERS.items():
         assert untimed(estimate(window, method, toy_set())) == untimed(estimator(window, toy_set()))
         assert estimate(window, method, toy_set()).method == method
     with pytest.raises(ValueError, match="method = 'curve_fit' is not accepted"):

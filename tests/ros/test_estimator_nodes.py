@@ -12,7 +12,7 @@ from samples import T0_NS, bins_msgs, both_streams, window_msgs  # noqa: E402
 from tti_core.estimators.curve_fit.profile import fit_profile  # noqa: E402
 from tti_core.estimators.curve_fit.thesis import fit_thesis  # noqa: E402
 from tti_core.estimators.param_match.canonical_set import load_canonical_set  # noqa: E402
-from tti_core.estimators.param_match.dispatch import ESTIMATORS  # noqa: E402
+from tti_core.estimators.param_match.dispatch import MATCHERS  # noqa: E402
 from tti_estimator.curve_fit import CurveFitNode  # noqa: E402
 from tti_estimator.param_match import ParamMatchNode  # noqa: E402
 from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
@@ -28,7 +28,7 @@ def test_param_match_node_equals_the_library(method):
     cset = load_canonical_set()
     for i, (stamp, (est, conf)) in enumerate(got.items()):
         assert stamp == T0_NS + (20 + i) * 10**8
-        lib = ESTIMATORS[f"param_match/{method}"](z[i:i + 20], cset)
+        lib = MATCHERS[f"param_match/{method}"](z[i:i + 20], cset)
         assert est.method == lib.method and est.status == lib.status
         assert (est.tti_s, est.range_m, est.closing_velocity_mps, est.atmosphere_index) == \
             (lib.tti_s, lib.range_m, lib.velocity_mps, lib.atmosphere_index)

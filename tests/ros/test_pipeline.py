@@ -143,3 +143,22 @@ def test_processes_stop_at_once_when_a_node_refuses_its_parameters():
     start = time.monotonic()
     assert run_processes(specs) == 2
     assert time.monotonic() - start < 25.0  # the simulator alone would wait 30 s for its subscriber
+
+
+def test_the_pipeline_runs_every_registered_estimator_its_node_accepts():
+    """Each registry entry with a pipeline name is a pipeline estimator of that name, on its
+    family's node, with a method parameter the node's choices hold; the nodes accept exactly the
+    registered methods."""
+    from tti_bringup.pipeline import ESTIMATORS, REAL_TIME_ESTIMATORS
+    from tti_core.estimators import registry
+    from tti_estimator import curve_fit, fusion, param_match
+
+    choices = {"param_match": param_match.METHODS, "curve_fit": curve_fit.METHODS, "fusion": fusion.METHODS}
+    for name, entry in registry.BY_PIPELINE_NAME.items():
+        spec = ESTIMATORS[name]
+        assert spec.name == name and spec.params["method"] in choices[spec.executable]
+        assert (name in REAL_TIME_ESTIMATORS) == (not entry.optional)
+    assert set(ESTIMATORS) == set(registry.BY_PIPELINE_NAME) | {"track"}
+    accepted = ({f"param_match/{m}" for m in param_match.METHODS} | {f"curve_fit/{m}" for m in curve_fit.METHODS}
+                | set(fusion.METHODS))
+    assert accepted == set(registry.BY_METHOD)  # the nodes run the registered methods, no others

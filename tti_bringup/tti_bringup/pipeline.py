@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, replace
 
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 
+from tti_core.estimators import registry
 from tti_core.physics.scenario import Scenario, load_scenario, scenario_from_mapping
 from tti_ros import topics
 from tti_ros.parameters import yaml_scalar
@@ -65,49 +66,39 @@ class NodeSpec:
         return args
 
 
-def _variant(family: str, node: str, cls: str, method: str, name: str) -> NodeSpec:
-    """A node of a family run with another method, named name and publishing on tti/<name>/..."""
-    remaps = dict(zip(topics.estimator_topics([family]), topics.estimator_topics([name])))
-    return NodeSpec("tti_estimator", node, cls, name, {"method": method}, remaps)
-
-
-#: The estimators a pipeline can run. The improved variants publish on the topics of docs/design.md 3
-#: (tti/param_match/..., tti/curve_fit/..., tti/fusion/...: the atmosphere continuous), the
-#: preset-only ones on tti/<family>_presets/..., the thesis variants on tti/<family>_thesis/...;
-#: curve_fit_hybrid (the thesis's proposal 5.5: its Newton-Raphson seeded by the canonical set)
-#: on tti/curve_fit_hybrid/..., curve_fit_profile (eq. 4.12's profile likelihood) on
-#: tti/curve_fit_profile/..., fusion_exact (joint/continuous_exact: about 1 s a window) on
-#: tti/fusion_exact/...
-ESTIMATORS = {
-    "param_match": NodeSpec("tti_estimator", "param_match", "tti_estimator.param_match:ParamMatchNode",
-                            "param_match", {"method": "continuous"}),
-    "param_match_presets": _variant("param_match", "param_match", "tti_estimator.param_match:ParamMatchNode",
-                                    "poisson", "param_match_presets"),
-    "param_match_thesis": _variant("param_match", "param_match", "tti_estimator.param_match:ParamMatchNode",
-                                   "thesis", "param_match_thesis"),
-    "curve_fit": NodeSpec("tti_estimator", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "curve_fit",
-                          {"method": "continuous"}),
-    "curve_fit_thesis": _variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "thesis",
-                                 "curve_fit_thesis"),
-    "curve_fit_hybrid": _variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "hybrid",
-                                 "curve_fit_hybrid"),
-    "curve_fit_profile": _variant("curve_fit", "curve_fit", "tti_estimator.curve_fit:CurveFitNode", "profile",
-                                  "curve_fit_profile"),
-    "fusion": NodeSpec("tti_estimator", "fusion", "tti_estimator.fusion:FusionNode", "fusion",
-                       {"method": "joint/continuous"}),
-    "fusion_presets": _variant("fusion", "fusion", "tti_estimator.fusion:FusionNode", "joint/poisson",
-                               "fusion_presets"),
-    "fusion_exact": _variant("fusion", "fusion", "tti_estimator.fusion:FusionNode", "joint/continuous_exact",
-                             "fusion_exact"),
-    "track": NodeSpec("tti_estimator", "tracker", "tti_estimator.tracker:TrackerNode", "tracker"),
+#: The node that runs each estimator family: executable, module:Class, and whether its method
+#: parameter takes the variant ("continuous") or the whole method name ("joint/continuous").
+FAMILY_NODES = {
+    "param_match": ("param_match", "tti_estimator.param_match:ParamMatchNode", True),
+    "curve_fit": ("curve_fit", "tti_estimator.curve_fit:CurveFitNode", True),
+    "joint": ("fusion", "tti_estimator.fusion:FusionNode", False),
 }
-#: Selectable with --estimators, not run by default: fusion_exact (about a second a window) would
-#: make a --fast run or a replay last about a second a window; curve_fit_profile is the improved
-#: fit that curve_fit's continuous method replaced as the node's default.
-OPTIONAL_ESTIMATORS = ("curve_fit_profile", "fusion_exact")
-#: The demo's and the reference bags' default estimators.
-REAL_TIME_ESTIMATORS = [name for name in ESTIMATORS if name not in OPTIONAL_ESTIMATORS]
-# Each estimator name is also its topic family: it publishes tti/<name>/estimate and /confidence.
+
+
+def estimator_spec(entry: registry.Entry) -> NodeSpec:
+    """The node of a registry entry, named by its pipeline name and publishing on
+    tti/<pipeline name>/...: its family's default under the node's own name and topics, any
+    other method remapped to its own topics."""
+    executable, node_class, takes_variant = FAMILY_NODES[entry.family]
+    params = {"method": entry.variant if takes_variant else entry.method}
+    remaps = {} if entry.pipeline_name == executable else \
+        dict(zip(topics.estimator_topics([executable]), topics.estimator_topics([entry.pipeline_name])))
+    return NodeSpec("tti_estimator", executable, node_class, entry.pipeline_name, params, remaps)
+
+
+#: The estimators a pipeline can run, by pipeline name (tti_core.estimators.registry), and the
+#: tracker. Each name is also its topic family: the improved variants publish on the topics of
+#: docs/design.md 3 (tti/param_match/..., tti/curve_fit/..., tti/fusion/...: the atmosphere
+#: continuous), the preset-only ones on tti/<family>_presets/..., the thesis variants on
+#: tti/<family>_thesis/..., curve_fit_hybrid (the thesis's proposal 5.5) on tti/curve_fit_hybrid/...
+ESTIMATORS = {name: estimator_spec(entry) for name, entry in registry.BY_PIPELINE_NAME.items()}
+ESTIMATORS["track"] = NodeSpec("tti_estimator", "tracker", "tti_estimator.tracker:TrackerNode", "tracker")
+#: The demo's and the reference bags' default estimators: all but the registry's optional ones
+#: (fusion_exact, about a second a window, would make a --fast run or a replay last about a
+#: second a window; curve_fit_profile is the fit that curve_fit's continuous method replaced as
+#: the node's default).
+REAL_TIME_ESTIMATORS = [name for name in ESTIMATORS
+                        if name not in registry.BY_PIPELINE_NAME or not registry.BY_PIPELINE_NAME[name].optional]
 
 
 #: The nodes whose estimators may run in a worker process (the every_window parameter).

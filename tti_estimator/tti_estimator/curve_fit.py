@@ -33,6 +33,7 @@ from functools import partial
 import numpy as np
 
 from tti_core.estimate import Status, TtiEstimate
+from tti_core.estimators import registry
 from tti_core.estimators.curve_fit import continuous as cf_continuous
 from tti_core.estimators.curve_fit.profile import fit_profile
 from tti_core.estimators.curve_fit.thesis import fit_thesis
@@ -52,7 +53,8 @@ from tti_estimator.estimator_worker import EstimatorWorker, worker_params
 from tti_estimator.window_node import WindowEstimatorNode, window_times_s
 
 CONTINUOUS, HYBRID = "continuous", "hybrid"
-METHODS = (CONTINUOUS, HYBRID, "profile", "thesis")
+#: method parameter values: "curve_fit/<value>" names the estimator in the registry.
+METHODS = tuple(e.variant for e in registry.family("curve_fit"))
 
 PARAMS = [
     Param("method", CONTINUOUS, "continuous: the continuous-atmosphere model, the atmosphere marginalized "

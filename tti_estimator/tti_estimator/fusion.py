@@ -31,6 +31,7 @@ from functools import partial
 
 from rclpy.node import Node
 
+from tti_core.estimators import registry
 from tti_core.estimators.joint import continuous as joint_continuous
 from tti_core.estimators.joint import continuous_exact as joint_exact
 from tti_core.estimators.joint import poisson as joint_poisson
@@ -48,7 +49,7 @@ from tti_estimator.estimator_worker import EVERY_WINDOW_PARAM_DESCRIPTION, Estim
 from tti_estimator.aoa_models import AoaCell, AoaFollower, ModelCache
 from tti_estimator.window_node import estimate_publishers, publish_estimate
 
-METHODS = (joint_continuous.METHOD, joint_poisson.METHOD, joint_exact.METHOD)
+METHODS = tuple(e.method for e in registry.family("joint"))  # method parameter values: the registry's names
 PARAMS = [
     Param("method", joint_continuous.METHOD, "joint estimator: joint/continuous (the atmosphere continuous, every "
           "window, tens of ms, in a worker process), joint/poisson (the 27 presets, every window, a few ms) or "

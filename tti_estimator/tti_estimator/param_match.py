@@ -20,9 +20,10 @@ from functools import partial
 import numpy as np
 
 from tti_core.estimate import TtiEstimate
+from tti_core.estimators import registry
 from tti_core.estimators.param_match import continuous as pm_continuous
 from tti_core.estimators.param_match.canonical_set import BuildSettings
-from tti_core.estimators.param_match.dispatch import ESTIMATORS
+from tti_core.estimators.param_match.dispatch import MATCHERS
 from tti_core.streams.annuli import RING_OUTER_RADII_DEG
 from tti_ros.conversions import RingBin
 from tti_ros.node_main import run
@@ -34,9 +35,9 @@ from tti_estimator.estimator_worker import EstimatorWorker, worker_params
 from tti_estimator.window_node import WindowEstimatorNode
 
 CONTINUOUS = pm_continuous.METHOD.split("/", 1)[1]
-#: method parameter values: "param_match/<value>" names the estimator (the thesis's final form,
-#: "thesis", is the coarse-to-fine search of 3.4).
-METHODS = (CONTINUOUS,) + tuple(name.split("/", 1)[1] for name in ESTIMATORS)
+#: method parameter values: "param_match/<value>" names the estimator in the registry (the
+#: thesis's final form, "thesis", is the coarse-to-fine search of 3.4).
+METHODS = tuple(e.variant for e in registry.family("param_match"))
 
 PARAMS = [
     Param("method", CONTINUOUS, "continuous: the atmosphere continuous, marginalized (improved, in a worker "
@@ -63,7 +64,7 @@ class ParamMatchNode(WindowEstimatorNode):
                                    f"{self.p.aoa_grid_deg:g} deg")
             return
         self.cset = load_node_set(self, self.p.canonical_set_path)
-        self.match = ESTIMATORS[self.method_name]
+        self.match = MATCHERS[self.method_name]
         self.get_logger().info(f"method {self.p.method}")
 
     def worker_call(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float):

@@ -1,14 +1,15 @@
-"""The estimators a campaign can run, by short key: what data each takes and how to call it.
+"""The estimators a campaign can run, by their tti-eval key: what data each takes and how to call it.
 
-An entry declares the stream it reads ("rings": the (20, 3) ring sums; "window": the (200,)
-rho-window frames; "both": the two streams of the same frames), so the runner knows how many
-repetitions it gets (reps_rings, reps_window, or the larger for "both") and which Cramer-Rao
-bound it is held against (crlb.STREAMS: rings, window, joint). `estimate(draws, n)` returns the
-TtiEstimate of each of the first n repetitions of a case's draws; it may batch across them, and
-must not depend on anything but the data (never the truth, the worker or the wall clock).
+Names, streams and labels come from the one registry (tti_core.estimators.registry); this module
+adds each method's campaign call. The stream an entry reads ("rings": the (20, 3) ring sums;
+"window": the (200,) rho-window frames; "both": the two streams of the same frames) tells the
+runner how many repetitions it gets (reps_rings, reps_window, or the larger for "both") and which
+Cramer-Rao bound it is held against (crlb.STREAMS: rings, window, joint). `estimate(draws, n)`
+returns the TtiEstimate of each of the first n repetitions of a case's draws; it may batch across
+them, and must not depend on anything but the data (never the truth, the worker or the wall clock).
 
-A new estimator (the joint ring-and-window estimator, a tracker fed a window at a time) joins by
-adding one Estimator to ESTIMATORS; the report picks up every key found in a results file.
+A new estimator joins with its registry entry and its call in CALLS; the report picks up every
+key found in a results file.
 """
 from __future__ import annotations
 
@@ -16,26 +17,17 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from tti_core.estimate import TtiEstimate
-from tti_core.estimators.curve_fit.continuous import METHOD as CF_CONTINUOUS
 from tti_core.estimators.curve_fit.continuous import fit_continuous
-from tti_core.estimators.hybrid import METHOD as CF_HYBRID
 from tti_core.estimators.hybrid import fit_hybrid
-from tti_core.estimators.curve_fit.profile import METHOD as CF_PROFILE
 from tti_core.estimators.curve_fit.profile import fit_profile
-from tti_core.estimators.curve_fit.thesis import METHOD as CF_THESIS
 from tti_core.estimators.curve_fit.thesis import fit_thesis
-from tti_core.estimators.joint.continuous import METHOD as JOINT_CONTINUOUS
 from tti_core.estimators.joint.continuous import estimate_joint_continuous
-from tti_core.estimators.joint.continuous_exact import METHOD as JOINT_CONTINUOUS_EXACT
-from tti_core.estimators.joint.poisson import METHOD as JOINT
-from tti_core.estimators.param_match.continuous import METHOD as PM_CONTINUOUS
 from tti_core.estimators.param_match.continuous import estimate_continuous
 from tti_core.estimators.param_match.canonical_set import load_canonical_set
-from tti_core.estimators.param_match.poisson import METHOD as PM_POISSON
 from tti_core.estimators.param_match.poisson import estimate_poisson_batch
-from tti_core.estimators.param_match.thesis import METHOD as PM_THESIS
-from tti_core.estimators.param_match.thesis import METHOD_EXHAUSTIVE as PM_EXHAUSTIVE
 from tti_core.estimators.param_match.thesis import estimate_coarse_to_fine, estimate_exhaustive
+from tti_core.estimators import registry
+from tti_core.estimators.registry import Entry
 from tti_core.streams.continuous_model import aoa_cell, continuous_stream_model
 from tti_core.validation import check_choice
 
@@ -48,17 +40,17 @@ STREAM_CRLB = {"rings": "rings", "window": "window", "both": "joint"}
 
 @dataclass(frozen=True)
 class Estimator:
-    """key: short name; method: TtiEstimate.method it reports; stream: rings | window | both;
-    label: the name in figures; thesis: True for the thesis's own methods (the report pairs each
-    improved estimator with the thesis one of its stream)."""
+    """A registry entry (key, method, stream, label, thesis) with its campaign call."""
 
-    key: str
-    method: str
-    stream: str
-    label: str
-    thesis: bool
+    entry: Entry
     estimate: Callable[[Draws, int], list[TtiEstimate]]
     max_reps: int | None = None  # a slow estimator runs on at most this many of a case's repetitions
+
+    key = property(lambda self: self.entry.key)
+    method = property(lambda self: self.entry.method)
+    stream = property(lambda self: self.entry.stream)
+    label = property(lambda self: self.entry.label)
+    thesis = property(lambda self: self.entry.thesis)
 
     @property
     def crlb_stream(self) -> str:
@@ -116,23 +108,21 @@ def _continuous_joint(draws: Draws, n: int) -> list[TtiEstimate]:
     return [estimate_joint_continuous(draws.rings[k], draws.window[k], model) for k in range(n)]
 
 
-ESTIMATORS = {e.key: e for e in (
-    Estimator("pm-thesis", PM_THESIS, "rings", "PM thesis (coarse-to-fine)", True,
-              _per_ring_window(estimate_coarse_to_fine)),
-    Estimator("pm-poisson", PM_POISSON, "rings", "PM Poisson posterior", False,
-              _ring_windows_at_once(estimate_poisson_batch)),
-    Estimator("cf-thesis", CF_THESIS, "window", "CF thesis (Newton-Raphson)", True, _per_window(fit_thesis)),
-    Estimator("cf-profile", CF_PROFILE, "window", "CF profile likelihood", False, _per_window(fit_profile)),
-    Estimator("pm-exhaustive", PM_EXHAUSTIVE, "rings", "PM thesis (exhaustive)", True,
-              _per_ring_window(estimate_exhaustive)),
-    Estimator("joint", JOINT, "both", "Joint rings + window", False, estimate_joint_draws),
-    Estimator("pm-cont", PM_CONTINUOUS, "rings", "PM, continuous atmosphere", False, _continuous_rings),
-    Estimator("joint-cont", JOINT_CONTINUOUS, "both", "Joint, continuous atmosphere", False, _continuous_joint),
-    Estimator("cf-cont", CF_CONTINUOUS, "window", "CF, continuous atmosphere", False, _continuous_window),
-    Estimator("cf-hybrid", CF_HYBRID, "both", "CF thesis seeded by PM thesis (hybrid)", True, _hybrid),
-    Estimator("joint-cont-exact", JOINT_CONTINUOUS_EXACT, "both", "Joint, continuous atmosphere (exact physics)",
-              False, estimate_joint_continuous_draws, max_reps=JOINT_CONTINUOUS_REPS),
-)}
+#: Each method's campaign call (and its repetition cap), in the order of the report's tables.
+CALLS = {
+    registry.PM_THESIS: (_per_ring_window(estimate_coarse_to_fine),),
+    registry.PM_POISSON: (_ring_windows_at_once(estimate_poisson_batch),),
+    registry.CF_THESIS: (_per_window(fit_thesis),),
+    registry.CF_PROFILE: (_per_window(fit_profile),),
+    registry.PM_EXHAUSTIVE: (_per_ring_window(estimate_exhaustive),),
+    registry.JOINT_POISSON: (estimate_joint_draws,),
+    registry.PM_CONTINUOUS: (_continuous_rings,),
+    registry.JOINT_CONTINUOUS: (_continuous_joint,),
+    registry.CF_CONTINUOUS: (_continuous_window,),
+    registry.CF_HYBRID: (_hybrid,),
+    registry.JOINT_CONTINUOUS_EXACT: (estimate_joint_continuous_draws, JOINT_CONTINUOUS_REPS),
+}
+ESTIMATORS = {registry.BY_METHOD[m].key: Estimator(registry.BY_METHOD[m], *call) for m, call in CALLS.items()}
 #: What `tti-eval run` runs unless told otherwise: the thesis's two methods and the improved two
 #: (pm-exhaustive, the thesis's reference, and joint, which runs on the larger repetition count
 #: of a case, are asked for by key).

@@ -1,4 +1,5 @@
-"""The parameter-matching estimators by method name, for the param_match node and the evaluation."""
+"""The canonical-set matchers by method name, for the param_match node (its names and the other
+estimators' are in tti_core.estimators.registry)."""
 from __future__ import annotations
 
 from tti_core.estimate import TtiEstimate
@@ -10,9 +11,9 @@ from tti_core.estimators.param_match.thesis import METHOD_EXHAUSTIVE as THESIS_E
 from tti_core.estimators.param_match.thesis import estimate_coarse_to_fine, estimate_exhaustive
 from tti_core.validation import check_choice
 
-ESTIMATORS = {THESIS: estimate_coarse_to_fine, THESIS_EXHAUSTIVE: estimate_exhaustive, POISSON: estimate_poisson}
+MATCHERS = {THESIS: estimate_coarse_to_fine, THESIS_EXHAUSTIVE: estimate_exhaustive, POISSON: estimate_poisson}
 
 
 def estimate(z, method: str = POISSON, cset: CanonicalSet | None = None) -> TtiEstimate:
     """TTI estimate of one (20, 3) window by the named method; an unknown name is a ValueError."""
-    return ESTIMATORS[check_choice("method", method, ESTIMATORS)](z, cset)
+    return MATCHERS[check_choice("method", method, MATCHERS)](z, cset)
