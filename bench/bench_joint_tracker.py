@@ -26,7 +26,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from tti_core.estimate import Status, TtiEstimate  # noqa: E402
+from tti_core.estimate import Estimate, Status  # noqa: E402
 from tti_core.estimators.curve_fit.profile import fit_profile  # noqa: E402
 from tti_core.estimators.joint.model import default_model  # noqa: E402
 from tti_core.estimators.joint.poisson import estimate_joint  # noqa: E402
@@ -85,7 +85,7 @@ def tracker_latency(n: int = 20_000) -> dict:
     rng = np.random.default_rng(1)
     tracker = TtiTracker()
     stamps = 100_000_000 * np.arange(1, n + 1)
-    estimates = [TtiEstimate("bench", Status.OK, tti_s=float(5000.0 - s * 1e-9 + 0.3 * e), standard_error_s=0.3)
+    estimates = [Estimate("bench", Status.OK, tti_s=float(5000.0 - s * 1e-9 + 0.3 * e), standard_error_s=0.3)
                  for s, e in zip(stamps, rng.standard_normal(n))]
     update = [timed(tracker.update, int(s), e) for s, e in zip(stamps, estimates)]
     query = [timed(tracker.estimate_at, int(s) + 50_000_000) for s in stamps[:2000]]

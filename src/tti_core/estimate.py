@@ -21,7 +21,7 @@ GAUSSIAN_HALF_WIDTH_SD = float(ndtri(0.5 + INTERVAL_LEVEL / 2))
 
 
 class Status(IntEnum):
-    """Why an estimate is, or is not, usable (TtiEstimate.STATUS_*)."""
+    """Why an estimate is, or is not, usable (tti_msgs TtiEstimate.STATUS_*)."""
 
     OK = 0
     DIVERGED = 1  # Newton-Raphson steps grew (thesis 4.3.4.2)
@@ -51,7 +51,7 @@ class ConfidenceKind(IntEnum):
 
 
 @dataclass(frozen=True)
-class TtiEstimate:
+class Estimate:
     """One window's TTI estimate with its uncertainty.
 
     tti_s is the time to intercept from the end of the window's last frame. Fields a method
@@ -81,16 +81,16 @@ class TtiEstimate:
         """True when tti_s may be used: a valid status and a finite value."""
         return self.status in VALID_STATUSES and math.isfinite(self.tti_s)
 
-    def with_compute_time(self, seconds: float) -> "TtiEstimate":
+    def with_compute_time(self, seconds: float) -> "Estimate":
         """The same estimate with compute_time_s set."""
         return replace(self, compute_time_s=float(seconds))
 
 
-def invalid(method: str, status: Status, message: str, **fields) -> TtiEstimate:
+def invalid(method: str, status: Status, message: str, **fields) -> Estimate:
     """An estimate that carries no value, only why (docs/design.md 9: never a crash)."""
     if status in VALID_STATUSES:
         raise ValueError(f"status {status.name} is a valid status; an invalid estimate needs another")
-    return TtiEstimate(method=method, status=status, message=message, **fields)
+    return Estimate(method=method, status=status, message=message, **fields)
 
 
 def gaussian_summary(tti_s: float, sd_s: float) -> tuple[float, float, float]:

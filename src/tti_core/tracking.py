@@ -38,7 +38,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .estimate import INTERVAL_LEVEL, VALID_STATUSES, ConfidenceKind, Status, TtiEstimate, gaussian_summary, invalid
+from .estimate import INTERVAL_LEVEL, VALID_STATUSES, ConfidenceKind, Status, Estimate, gaussian_summary, invalid
 from .validation import check_positive, check_range
 
 METHOD = "tracker"
@@ -111,8 +111,8 @@ class TtiTracker:
     def _seconds(self, stamp_ns: int) -> float:
         return (stamp_ns - self._epoch_ns) * 1e-9
 
-    def update(self, stamp_ns: int, estimate: TtiEstimate, azimuth_rad: float | None = None,
-               elevation_rad: float | None = None) -> TtiEstimate:
+    def update(self, stamp_ns: int, estimate: Estimate, azimuth_rad: float | None = None,
+               elevation_rad: float | None = None) -> Estimate:
         """Fuse one window estimate ending at stamp_ns; return the track's estimate at stamp_ns."""
         stamp_ns = int(stamp_ns)
         if self._last_stamp_ns is not None and stamp_ns <= self._last_stamp_ns:
@@ -167,7 +167,7 @@ class TtiTracker:
     def _inflation(self, chain: _Chain, stamp_ns: int) -> float:
         return self.process_noise * max(stamp_ns - chain.updated_ns, 0) * 1e-9
 
-    def estimate_at(self, stamp_ns: int) -> TtiEstimate:
+    def estimate_at(self, stamp_ns: int) -> Estimate:
         """The track's TTI at stamp_ns (from the latest updated chain), or an invalid estimate."""
         chain = self._latest
         if chain is None:
@@ -177,7 +177,7 @@ class TtiTracker:
         tti = chain.intercept_s - self._seconds(int(stamp_ns))
         sd = math.sqrt(1.0 / chain.information + self._inflation(chain, int(stamp_ns)))
         lower, upper, confidence = gaussian_summary(tti, sd)
-        return TtiEstimate(method=METHOD, status=Status.TRACK_RESET if self._fresh else Status.OK,
+        return Estimate(method=METHOD, status=Status.TRACK_RESET if self._fresh else Status.OK,
                            message=f"{chain.windows} disjoint windows fused", tti_s=tti, iterations=chain.windows,
                            standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper,
                            interval_level=INTERVAL_LEVEL, confidence=confidence,

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from tti_core.estimate import Status, TtiEstimate
+from tti_core.estimate import Estimate, Status
 from tti_core.estimators.curve_fit.window import model_counts, model_times_s
 
 FRAME_PERIOD_S = 0.01
@@ -43,15 +43,15 @@ def draw_case(rng: np.random.Generator) -> GrowthCase:
     return GrowthCase(rng.uniform(2.0, 6.0), -k_per_m * v_mps, 10 ** rng.uniform(1.0, 3.0))
 
 
-def fit_quietly(fitter: Callable[..., TtiEstimate], counts, t_s, **kwargs) -> TtiEstimate:
+def fit_quietly(fitter: Callable[..., Estimate], counts, t_s, **kwargs) -> Estimate:
     """fitter(counts, t_s, **kwargs) with every warning raised as an error."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         return fitter(counts, t_s, **kwargs)
 
 
-def seeded_fits(fitter: Callable[..., TtiEstimate], runs: int, seed: int,
-                **kwargs) -> Iterator[tuple[GrowthCase, TtiEstimate]]:
+def seeded_fits(fitter: Callable[..., Estimate], runs: int, seed: int,
+                **kwargs) -> Iterator[tuple[GrowthCase, Estimate]]:
     """(case, estimate) of `runs` seeded Poisson windows of draw_case, warnings as errors."""
     rng = np.random.default_rng(seed)
     for _ in range(runs):
@@ -86,7 +86,7 @@ bad_window_cases = pytest.mark.parametrize("name, counts, t_s, status", bad_wind
                                            ids=[bad[0] for bad in bad_windows()])
 
 
-def check_bad_window(fitter: Callable[..., TtiEstimate], counts, t_s, status: Status):
+def check_bad_window(fitter: Callable[..., Estimate], counts, t_s, status: Status):
     """The fitter returns an invalid estimate with `status` and a message: no raise, no warning."""
     est = fit_quietly(fitter, counts, t_s)
     assert est.status is status and not est.valid and est.message

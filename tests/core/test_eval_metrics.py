@@ -4,12 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from tti_core.estimate import Status, TtiEstimate
+from tti_core.estimate import Estimate, Status
 from tti_core.evaluation.metrics import case_metrics, coverage_band, group, pool
 
 
 def estimate(tti, lower=math.nan, upper=math.nan, confidence=math.nan, status=Status.OK, se=math.nan):
-    return TtiEstimate("test", status, tti_s=tti, interval_lower_s=lower, interval_upper_s=upper, confidence=confidence,
+    return Estimate("test", status, tti_s=tti, interval_lower_s=lower, interval_upper_s=upper, confidence=confidence,
                        standard_error_s=se)
 
 
@@ -17,7 +17,7 @@ def test_case_metrics_of_known_repetitions():
     truth = 2.0
     reps = [estimate(1.9, 1.5, 2.5, 0.8, se=0.1), estimate(2.3, 2.1, 2.6, 0.6, se=0.2),
             estimate(2.0, 1.0, math.inf, 0.4, Status.AT_BOUND),
-            TtiEstimate("test", Status.DIVERGED), estimate(2.5)]
+            Estimate("test", Status.DIVERGED), estimate(2.5)]
     m = case_metrics(reps, truth)
     errors = np.array([-0.1, 0.3, 0.0, 0.5])
     assert (m["reps"], m["n_valid"], m["valid_fraction"]) == (5, 4, 0.8)
@@ -34,7 +34,7 @@ def test_case_metrics_of_known_repetitions():
 
 
 def test_no_estimate_at_all_gives_nan_not_an_error():
-    m = case_metrics([TtiEstimate("test", Status.SINGULAR)] * 3, 4.0)
+    m = case_metrics([Estimate("test", Status.SINGULAR)] * 3, 4.0)
     assert m["valid_fraction"] == 0 and math.isnan(m["rms_s"]) and math.isnan(m["coverage"])
 
 
@@ -44,7 +44,7 @@ def test_pooling_equals_the_metrics_of_all_repetitions_together():
     per_case, everything = [], []
     for n in (7, 12, 5):
         reps = [estimate(truth + e, truth + e - 1.0, truth + e + w, se=w, status=Status.AT_BOUND if e < -0.5 else Status.OK)
-                if e < 1.5 else TtiEstimate("test", Status.DIVERGED)
+                if e < 1.5 else Estimate("test", Status.DIVERGED)
                 for e, w in zip(rng.normal(0.2, 0.8, n), rng.uniform(0.5, 2.0, n))]
         per_case.append({**case_metrics(reps, truth), "tti_s": truth, "crlb_s": 0.5})
         everything += reps

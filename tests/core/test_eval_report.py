@@ -94,10 +94,10 @@ def test_report_is_reproducible(campaigns, tmp_path):
 def test_table_4_1_holds_every_curve_fitter_and_only_them():
     """The converged fractions of table 4.1 are the curve fitters', the hybrid (which reads both
     streams) among them; a ring or joint estimator has no row there."""
-    from tti_core.estimate import Status, TtiEstimate, invalid
+    from tti_core.estimate import Estimate, Status, invalid
     from tti_core.evaluation.metrics import case_metrics
 
-    ok = TtiEstimate(method="m", status=Status.OK, message="", tti_s=4.0)
+    ok = Estimate(method="m", status=Status.OK, message="", tti_s=4.0)
     failed = invalid("m", Status.DIVERGED, "diverged")
     runs = {"cf-thesis": [ok, failed, failed, failed], "cf-hybrid": [ok, ok, ok, failed], "pm-poisson": [ok] * 4}
     rows = [{**case_metrics(estimates, 4.0), "estimator": key, "intensity_mw_sr": 50.0, "velocity_mps": v,

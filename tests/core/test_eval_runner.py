@@ -72,7 +72,7 @@ def test_a_rerun_writes_identical_files_and_a_checkpoint_resumes(tmp_path):
 def test_the_full_path_runs_and_flagged_repetitions_get_what_the_nodes_publish():
     import numpy as np
 
-    from tti_core.estimate import Status, TtiEstimate
+    from tti_core.estimate import Estimate, Status
     from tti_core.evaluation.runner import as_the_nodes_publish
     from tti_core.evaluation.sampling import Draws
 
@@ -80,7 +80,7 @@ def test_the_full_path_runs_and_flagged_repetitions_get_what_the_nodes_publish()
     assert [r["path"] for r in full.rows] == ["full"] and full.rows[0]["reps"] == 1
     flags = np.array([False, True, False]), np.array([False, False, True])
     draws = Draws(rings=None, window=None, t_s=None, saturated=flags[0], lost=flags[1], aoa_error_rad=None)
-    out = as_the_nodes_publish("m", draws, [TtiEstimate("m", Status.OK, tti_s=1.0)] * 3)
+    out = as_the_nodes_publish("m", draws, [Estimate("m", Status.OK, tti_s=1.0)] * 3)
     assert [e.status for e in out] == [Status.OK, Status.SATURATED, Status.INSUFFICIENT_DATA]
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tti_core.estimate import VALID_STATUSES, Status, TtiEstimate
+from tti_core.estimate import VALID_STATUSES, Estimate, Status
 from tti_core.estimators.curve_fit.profile import fit_profile
 from tti_core.estimators.joint.continuous import estimate_joint_continuous
 from tti_core.estimators.joint.poisson import estimate_joint
@@ -61,15 +61,15 @@ def test_a_template_error_within_the_model_precision_is_not_a_misfit():
 
 
 def test_check_fit_keeps_the_fields_and_leaves_invalid_estimates_alone():
-    good = TtiEstimate(method="m", status=Status.AT_BOUND, tti_s=3.0, fit_cost=60.0)
-    bad = TtiEstimate(method="m", status=Status.OK, tti_s=3.0, fit_cost=1e6, message="edge")
+    good = Estimate(method="m", status=Status.AT_BOUND, tti_s=3.0, fit_cost=60.0)
+    bad = Estimate(method="m", status=Status.OK, tti_s=3.0, fit_cost=1e6, message="edge")
     counts = np.full(60, 100.0)
     assert check_fit(good, counts, 4, PRESET_PRECISION) is good
     flagged = check_fit(bad, counts, 4, PRESET_PRECISION)
     assert flagged.status == Status.MISFIT and not flagged.valid and flagged.tti_s == 3.0
     assert flagged.message.startswith("the data do not fit the model") and flagged.message.endswith("; edge")
     assert Status.MISFIT not in VALID_STATUSES and Status.MISFIT not in USABLE  # the tracker never fuses one
-    no_value = TtiEstimate(method="m", status=Status.NO_SIGNAL, fit_cost=1e9)
+    no_value = Estimate(method="m", status=Status.NO_SIGNAL, fit_cost=1e9)
     assert check_fit(no_value, counts, 4, PRESET_PRECISION) is no_value
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 from tti_core.tracking import METHOD, TtiTracker
 
 BIN_NS = 100_000_000  # 10 Hz windows
@@ -13,8 +13,8 @@ WINDOW_BINS = 20
 INTERCEPT_S = 12.0
 
 
-def window(tti_s: float, sd_s: float, status=Status.OK) -> TtiEstimate:
-    return TtiEstimate(method="test", status=status, tti_s=tti_s, standard_error_s=sd_s)
+def window(tti_s: float, sd_s: float, status=Status.OK) -> Estimate:
+    return Estimate(method="test", status=status, tti_s=tti_s, standard_error_s=sd_s)
 
 
 def sliding_errors(rng, n_windows: int, sd_s) -> np.ndarray:

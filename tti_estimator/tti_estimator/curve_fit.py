@@ -32,7 +32,7 @@ from functools import partial
 
 import numpy as np
 
-from tti_core.estimate import Status, TtiEstimate
+from tti_core.estimate import Estimate, Status
 from tti_core.estimators import registry
 from tti_core.estimators.curve_fit import continuous as cf_continuous
 from tti_core.estimators.curve_fit.profile import fit_profile
@@ -125,7 +125,7 @@ class CurveFitNode(WindowEstimatorNode):
         return partial(cf_continuous.fit_continuous, sums[:, 0], window_times_s(stamps_ns),
                        frame_period_s=item_duration_s)
 
-    def estimate(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> TtiEstimate:
+    def estimate(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> Estimate:
         counts, t_s = sums[:, 0], window_times_s(stamps_ns)
         if self.p.method == "thesis":
             return fit_thesis(counts, t_s, frame_period_s=item_duration_s, zeta=self.p.zeta,

@@ -19,7 +19,7 @@ from functools import partial
 
 import numpy as np
 
-from tti_core.estimate import TtiEstimate
+from tti_core.estimate import Estimate
 from tti_core.estimators import registry
 from tti_core.estimators.param_match import continuous as pm_continuous
 from tti_core.estimators.param_match.canonical_set import BuildSettings
@@ -81,7 +81,7 @@ class ParamMatchNode(WindowEstimatorNode):
     def due(self, item: RingBin) -> bool:
         return True  # every new bin
 
-    def estimate(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> TtiEstimate:
+    def estimate(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> Estimate:
         return self.match(sums, self.cset)
 
 

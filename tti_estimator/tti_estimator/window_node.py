@@ -18,10 +18,10 @@ from typing import Callable, Sequence
 import numpy as np
 from rclpy.node import Node
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 from tti_core.streams.bookkeeping import Push, SlidingWindow
 from tti_msgs.msg import RingSums, TtiConfidence
-from tti_msgs.msg import TtiEstimate as TtiEstimateMsg
+from tti_msgs.msg import TtiEstimate
 from tti_ros import qos, topics
 from tti_ros.conversions import ARRAY_FRAME_ID, BadMessage, RingBin, estimate_to_msgs, msg_to_ring_bin
 from tti_ros.diagnostics import Diagnostics
@@ -84,7 +84,7 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
         """Whether a full window ending with this item gets an estimate."""
 
     @abstractmethod
-    def estimate(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> TtiEstimate:
+    def estimate(self, sums: np.ndarray, stamps_ns: np.ndarray, item_duration_s: float) -> Estimate:
         """The estimator on a full window (sums (window, rings), end stamps, item duration)."""
 
     def _on_sums(self, msg: RingSums) -> None:
@@ -133,7 +133,7 @@ class WindowEstimatorNode(WorkerHost, AoaFollower, Node, ABC):
         """The key of the window ending with item: (last stamp, first stamp, items) [ns, ns, count]."""
         return item.stamp_ns, self.window.start_stamp_ns, len(self.window)
 
-    def publish_result(self, key: tuple[int, int, int], est: TtiEstimate) -> None:
+    def publish_result(self, key: tuple[int, int, int], est: Estimate) -> None:
         """Publish the estimate of the window key = (last stamp, first stamp, items) [ns, ns, count]."""
         publish_estimate(self, est, *key)
 
@@ -151,10 +151,10 @@ def estimate_publishers(node, family: str):
     """The estimate and confidence publishers of an estimator family, QoS mismatches reported."""
     return tuple(node.create_publisher(cls, topic, qos.profile("estimates"),
                                        event_callbacks=node.diag.publisher_events(topic))
-                 for cls, topic in ((TtiEstimateMsg, topics.estimate(family)), (TtiConfidence, topics.confidence(family))))
+                 for cls, topic in ((TtiEstimate, topics.estimate(family)), (TtiConfidence, topics.confidence(family))))
 
 
-def publish_estimate(node, est: TtiEstimate, stamp_ns: int, start_ns: int, n_items: int) -> None:
+def publish_estimate(node, est: Estimate, stamp_ns: int, start_ns: int, n_items: int) -> None:
     """Publish an estimate and its confidence on node.est_pub / node.conf_pub, in node.frame_id, and
     count it in node.diag: OK when valid; a problem named by the status otherwise (STREAM_FAULT: the
     estimate of one stream alone, published all the same)."""

@@ -17,7 +17,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from tti_core.estimate import TtiEstimate
+from tti_core.estimate import Estimate
 from tti_core.estimators import atmosphere_marginal
 from tti_core.estimators.curve_fit import continuous as cf_continuous
 from tti_core.estimators.joint import continuous as joint_continuous
@@ -64,7 +64,7 @@ def _model(method: str, azimuth_deg: float, elevation_deg: float):
     return continuous_stream_model(azimuth_deg, elevation_deg)
 
 
-def estimate(method: str, call: Callable[..., TtiEstimate], azimuth_deg: float = 0.0, elevation_deg: float = 0.0):
+def estimate(method: str, call: Callable[..., Estimate], azimuth_deg: float = 0.0, elevation_deg: float = 0.0):
     """One window's estimate: call(model=...) with the method's model of the AOA cell (deg), call
     being the method's library function with the window's data bound (a functools.partial, e.g.
     partial(estimate_continuous, rings)); its compute time is the process's CPU time, as the

@@ -19,7 +19,7 @@ from sensor_msgs.msg import Image
 
 from tti_core.estimate import ConfidenceKind, Status
 from tti_core.physics.scenario import FRAME_RATE_HZ_RANGE, N_PIXELS_RANGE
-from tti_core.estimate import TtiEstimate as CoreEstimate
+from tti_core.estimate import Estimate
 from tti_msgs.msg import RingSums, TtiConfidence, TtiEstimate, UvFrame
 
 SENSOR_FRAME_IDS = ("uv_sensor_px", "uv_sensor_nx", "uv_sensor_py", "uv_sensor_ny", "uv_sensor_pz", "uv_sensor_nz")
@@ -241,7 +241,7 @@ def msg_to_ring_bin(msg: RingSums, n_rings: int | None = None, outer_deg=None) -
                    sums=sums, pixels=pixels, saturated=bool(msg.saturated), status=int(msg.status))
 
 
-def estimate_to_msgs(est: CoreEstimate, stamp_ns: int, window_start_ns: int,
+def estimate_to_msgs(est: Estimate, stamp_ns: int, window_start_ns: int,
                      frames_used: int, frame_id: str = ARRAY_FRAME_ID) -> tuple[TtiEstimate, TtiConfidence]:
     """The TtiEstimate and TtiConfidence pair for a tti_core estimate (same stamp, method, and
     frame_id: that of the data it came from)."""
@@ -262,7 +262,7 @@ def estimate_to_msgs(est: CoreEstimate, stamp_ns: int, window_start_ns: int,
     return e, c
 
 
-def msgs_to_estimate(e: TtiEstimate, c: TtiConfidence) -> CoreEstimate:
+def msgs_to_estimate(e: TtiEstimate, c: TtiConfidence) -> Estimate:
     """The tti_core estimate carried by a TtiEstimate and its TtiConfidence (the inverse of estimate_to_msgs).
 
     BadMessage if a time field (TTI, standard error, interval ends) is finite yet beyond
@@ -286,7 +286,7 @@ def msgs_to_estimate(e: TtiEstimate, c: TtiConfidence) -> CoreEstimate:
         kind = ConfidenceKind(c.confidence_kind)
     except ValueError:
         kind = ConfidenceKind.NONE
-    return CoreEstimate(method=e.method, status=status, message=e.message, tti_s=e.tti_s, range_m=e.range_m,
+    return Estimate(method=e.method, status=status, message=e.message, tti_s=e.tti_s, range_m=e.range_m,
                         velocity_mps=e.closing_velocity_mps, intensity_mw_sr=e.intensity_mw_sr,
                         atmosphere_index=e.atmosphere_index, iterations=e.iterations,
                         standard_error_s=c.standard_error_s, interval_lower_s=c.interval_lower_s,

@@ -43,7 +43,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 from scipy.special import log_ndtr, xlogy
 
-from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, invalid, log_tti_summary
+from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Estimate, Status, invalid, log_tti_summary
 from tti_core.estimators.likelihood import CONTINUOUS_PRECISION, INTENSITY_PRIOR_MW_SR, P_FLOOR, PRIOR_CONFLICT, \
     check_fit, intensity_term
 from tti_core.streams.annuli import MODES, mode_cells
@@ -566,7 +566,7 @@ def coarse_lattice(model: ContinuousStreamModel, mode: str) -> CoarseLattice:
 
 
 def estimate(method: str, mode: str, counts: np.ndarray, model: ContinuousStreamModel | None = None,
-             fault: str = "") -> TtiEstimate:
+             fault: str = "") -> Estimate:
     """TTI (s from the window's end) from the mode's cell counts (n_bins x cells, flattened), with
     the atmosphere marginalized (module docstring). fault: a stream fault to carry (STREAM_FAULT)."""
     start = time.process_time()
@@ -611,8 +611,8 @@ def estimate(method: str, mode: str, counts: np.ndarray, model: ContinuousStream
 
 def _finish(method: str, counts: np.ndarray, knots: np.ndarray, cdf: np.ndarray, arena: int, theta: np.ndarray,
             p: np.ndarray, total: float, intensity: bool, at_bound: bool, n_peaks: int, evaluations: int, fault: str,
-            start: float) -> TtiEstimate:
-    """The TtiEstimate of a ln T posterior (knots, CDF) and its best point (arena, theta, the cells'
+            start: float) -> Estimate:
+    """The Estimate of a ln T posterior (knots, CDF) and its best point (arena, theta, the cells'
     probabilities p and sum of means per mW/sr there)."""
     mean, sd, lower, upper, confidence = log_tti_summary(knots, cdf)
     x, y, o, s = theta
@@ -622,7 +622,7 @@ def _finish(method: str, counts: np.ndarray, knots: np.ndarray, cdf: np.ndarray,
                + (f" ({n_peaks} arena peaks)" if n_peaks > 1 else ""))
     if not intensity:
         message += f"; the total needs an intensity outside the prior {INTENSITY_PRIOR_MW_SR} mW/sr"
-    estimate = TtiEstimate(
+    estimate = Estimate(
         method=method, status=Status.AT_BOUND if at_bound or not intensity else Status.OK, message=message,
         tti_s=mean, range_m=math.exp(x + y), velocity_mps=math.exp(y), intensity_mw_sr=n / total,
         atmosphere_index=-1, iterations=int(evaluations), standard_error_s=sd, interval_lower_s=lower,

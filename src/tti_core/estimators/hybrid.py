@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 from tti_core.estimators.param_match.canonical_set import CanonicalSet
 from tti_core.estimators.param_match.thesis import estimate_coarse_to_fine
 
@@ -34,7 +34,7 @@ METHOD = "curve_fit/hybrid"
 
 
 def fit_hybrid(rings, counts, t_s, cset: CanonicalSet | None = None, *, frame_period_s: float = 0.01,
-               zeta: float = 1.0, **thesis_options) -> TtiEstimate:
+               zeta: float = 1.0, **thesis_options) -> Estimate:
     """TTI (s from the end of the last frame) by fit_thesis started from the coarse-to-fine
     canonical-set estimate of the ring sums rings (20, 3) of the same frames (None: missing).
 
@@ -42,7 +42,7 @@ def fit_hybrid(rings, counts, t_s, cset: CanonicalSet | None = None, *, frame_pe
     fit_thesis's; bad parameters raise ValueError there.
     """
     window = prepare_window(METHOD, counts, t_s, frame_period_s)
-    if isinstance(window, TtiEstimate):  # the window's own problem first: it is what is fitted
+    if isinstance(window, Estimate):  # the window's own problem first: it is what is fitted
         return window
     if rings is None:
         return invalid(METHOD, Status.STREAM_FAULT, "no ring bins of this window for the hybrid's seed")

@@ -19,7 +19,7 @@ from functools import cache
 
 from scipy.special import gammaincc, gammaln, xlogy
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 
 #: Floor of a cell's multinomial probability: an empty cell is improbable, not impossible.
 P_FLOOR = 1e-12
@@ -27,7 +27,7 @@ INTENSITY_PRIOR_MW_SR = (1.0, 5000.0)  # thesis 3.2.2's typical 5..500 mW/sr, wi
 PRIOR_CONFLICT = 10.0  # max L - max (L + b) above this: no intensity inside the prior fits; b is dropped
 
 
-def window_counts(method: str, z, n_elements: int = 60) -> np.ndarray | TtiEstimate:
+def window_counts(method: str, z, n_elements: int = 60) -> np.ndarray | Estimate:
     """The window as a float64 60-vector, or the invalid estimate that says why it cannot be one."""
     try:
         counts = np.asarray(z, dtype=np.float64)
@@ -129,7 +129,7 @@ def fit_p_value(deviance: float, counts, n_fitted: int, precision: float) -> flo
     return float(gammaincc(mean * mean / var, max(deviance, 0.0) * mean / var))
 
 
-def check_fit(estimate: TtiEstimate, counts, n_fitted: int, precision: float) -> TtiEstimate:
+def check_fit(estimate: Estimate, counts, n_fitted: int, precision: float) -> Estimate:
     """estimate, or the same one with status MISFIT (not valid) when its fit_cost, the deviance of
     counts at its best fit with n_fitted parameters, fails the goodness-of-fit test (p < MISFIT_P)
     for a model of that relative precision. Estimates without a value pass through."""

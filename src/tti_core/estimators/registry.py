@@ -1,7 +1,7 @@
 """Every estimator of the suite, once: the one table of their names.
 
 An estimator's name is its method, `<family>/<variant>` (what its estimates carry in
-TtiEstimate.method and on the wire). The table gives each method its tti-eval key (short, for
+Estimate.method and on the wire). The table gives each method its tti-eval key (short, for
 the command line and the results files), the pipeline name it runs under live (which is also
 its topic family, tti/<pipeline_name>/estimate; None: campaigns only), the stream it reads,
 its label in figures, and whether it is the thesis's own. The nodes take their `method`

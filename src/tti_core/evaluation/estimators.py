@@ -5,7 +5,7 @@ adds each method's campaign call. The stream an entry reads ("rings": the (20, 3
 "window": the (200,) rho-window frames; "both": the two streams of the same frames) tells the
 runner how many repetitions it gets (reps_rings, reps_window, or the larger for "both") and which
 Cramer-Rao bound it is held against (crlb.STREAMS: rings, window, joint). `estimate(draws, n)`
-returns the TtiEstimate of each of the first n repetitions of a case's draws; it may batch across
+returns the Estimate of each of the first n repetitions of a case's draws; it may batch across
 them, and must not depend on anything but the data (never the truth, the worker or the wall clock).
 
 A new estimator joins with its registry entry and its call in CALLS; the report picks up every
@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from tti_core.estimate import TtiEstimate
+from tti_core.estimate import Estimate
 from tti_core.estimators.curve_fit.continuous import fit_continuous
 from tti_core.estimators.hybrid import fit_hybrid
 from tti_core.estimators.curve_fit.profile import fit_profile
@@ -43,7 +43,7 @@ class Estimator:
     """A registry entry (key, method, stream, label, thesis) with its campaign call."""
 
     entry: Entry
-    estimate: Callable[[Draws, int], list[TtiEstimate]]
+    estimate: Callable[[Draws, int], list[Estimate]]
     max_reps: int | None = None  # a slow estimator runs on at most this many of a case's repetitions
 
     key = property(lambda self: self.entry.key)
@@ -62,47 +62,47 @@ class Estimator:
         return n if self.max_reps is None else min(n, self.max_reps)
 
 
-def _per_ring_window(match) -> Callable[[Draws, int], list[TtiEstimate]]:
-    def estimate(draws: Draws, n: int) -> list[TtiEstimate]:
+def _per_ring_window(match) -> Callable[[Draws, int], list[Estimate]]:
+    def estimate(draws: Draws, n: int) -> list[Estimate]:
         cset = load_canonical_set()
         return [match(z, cset) for z in draws.rings[:n]]
     return estimate
 
 
-def _ring_windows_at_once(match_all) -> Callable[[Draws, int], list[TtiEstimate]]:
-    def estimate(draws: Draws, n: int) -> list[TtiEstimate]:
+def _ring_windows_at_once(match_all) -> Callable[[Draws, int], list[Estimate]]:
+    def estimate(draws: Draws, n: int) -> list[Estimate]:
         return match_all(draws.rings[:n], load_canonical_set())
     return estimate
 
 
-def _per_window(fit, **options) -> Callable[[Draws, int], list[TtiEstimate]]:
-    def estimate(draws: Draws, n: int) -> list[TtiEstimate]:
+def _per_window(fit, **options) -> Callable[[Draws, int], list[Estimate]]:
+    def estimate(draws: Draws, n: int) -> list[Estimate]:
         return [fit(counts, draws.t_s, frame_period_s=FRAME_PERIOD_S, **options) for counts in draws.window[:n]]
     return estimate
 
 
-def _continuous_rings(draws: Draws, n: int) -> list[TtiEstimate]:
+def _continuous_rings(draws: Draws, n: int) -> list[Estimate]:
     """param_match/continuous on the first n ring windows, with the model of the draws' AOA cell
     (the one the nodes use)."""
     model = continuous_stream_model(*aoa_cell(draws.azimuth_deg, draws.elevation_deg))
     return [estimate_continuous(z, model) for z in draws.rings[:n]]
 
 
-def _continuous_window(draws: Draws, n: int) -> list[TtiEstimate]:
+def _continuous_window(draws: Draws, n: int) -> list[Estimate]:
     """curve_fit/continuous on the first n window repetitions, with the model of their AOA cell."""
     model = continuous_stream_model(*aoa_cell(draws.azimuth_deg, draws.elevation_deg))
     return [fit_continuous(counts, draws.t_s, frame_period_s=FRAME_PERIOD_S, model=model)
             for counts in draws.window[:n]]
 
 
-def _hybrid(draws: Draws, n: int) -> list[TtiEstimate]:
+def _hybrid(draws: Draws, n: int) -> list[Estimate]:
     """curve_fit/hybrid on the first n repetitions: each window fitted from the seed of its own ring bins."""
     cset = load_canonical_set()
     return [fit_hybrid(draws.rings[k], draws.window[k], draws.t_s, cset, frame_period_s=FRAME_PERIOD_S)
             for k in range(n)]
 
 
-def _continuous_joint(draws: Draws, n: int) -> list[TtiEstimate]:
+def _continuous_joint(draws: Draws, n: int) -> list[Estimate]:
     """joint/continuous on the first n repetitions of both streams, with the model of their AOA cell."""
     model = continuous_stream_model(*aoa_cell(draws.azimuth_deg, draws.elevation_deg))
     return [estimate_joint_continuous(draws.rings[k], draws.window[k], model) for k in range(n)]

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tti_core.estimate import TtiEstimate
+from tti_core.estimate import Estimate
 from tti_core.estimators.joint.continuous_exact import continuous_model, estimate_joint_continuous
 from tti_core.estimators.joint.model import default_model
 from tti_core.estimators.joint.poisson import estimate_joint
@@ -29,7 +29,7 @@ from .signals import FRAME_PERIOD_S, FRAMES_PER_BIN, N_BINS, StreamMeans, signal
 BIN_S = FRAME_PERIOD_S * FRAMES_PER_BIN
 
 
-def estimate_joint_draws(draws: Draws, n: int) -> list[TtiEstimate]:
+def estimate_joint_draws(draws: Draws, n: int) -> list[Estimate]:
     """The joint estimate of each of the first n repetitions of a case's draws (the model of their AOA)."""
     model = default_model(draws.azimuth_deg, draws.elevation_deg)
     return [estimate_joint(draws.rings[k], draws.window[k], model) for k in range(n)]
@@ -39,7 +39,7 @@ def estimate_joint_draws(draws: Draws, n: int) -> list[TtiEstimate]:
 JOINT_CONTINUOUS_REPS = 10
 
 
-def estimate_joint_continuous_draws(draws: Draws, n: int) -> list[TtiEstimate]:
+def estimate_joint_continuous_draws(draws: Draws, n: int) -> list[Estimate]:
     """The joint/continuous_exact estimate of each of the first n repetitions (the model of the draws' AOA)."""
     model = continuous_model(draws.azimuth_deg, draws.elevation_deg)
     return [estimate_joint_continuous(draws.rings[k], draws.window[k], model) for k in range(n)]
@@ -87,8 +87,8 @@ class TrackRun:
 
     elapsed_s: np.ndarray
     tti_s: np.ndarray
-    windows: list[TtiEstimate]
-    track: list[TtiEstimate]
+    windows: list[Estimate]
+    track: list[Estimate]
     resets: int
 
 

@@ -1,6 +1,6 @@
 """Per-case metrics of an estimator's repetitions, and their exact pooling over groups of cases.
 
-Per case (docs/design.md 8, issue 7): the fraction of repetitions with an estimate (TtiEstimate.valid;
+Per case (docs/design.md 8, issue 7): the fraction of repetitions with an estimate (Estimate.valid;
 the thesis's "fraction converged"), and over those: mean estimate, bias, rms error, the fraction
 within 20 % of the true TTI (the thesis's 5.2.3 rule of thumb, counted over all repetitions),
 the fraction at a search bound (status AT_BOUND: the data bound TTI from one side only) and the
@@ -20,7 +20,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from scipy.stats import binomtest
 
-from tti_core.estimate import TtiEstimate
+from tti_core.estimate import Estimate
 
 RULE_OF_THUMB = 0.2  # thesis 5.2.3: rms error under 20 % of TTI
 METRICS = ("reps", "n_valid", "valid_fraction", "mean_tti_s", "bias_s", "rms_s", "sd_s", "median_abs_error_s",
@@ -28,7 +28,7 @@ METRICS = ("reps", "n_valid", "valid_fraction", "mean_tti_s", "bias_s", "rms_s",
            "coverage", "median_interval_width_s", "n_se", "zms", "mean_confidence", "statuses")
 
 
-def case_metrics(estimates: Sequence[TtiEstimate], tti_s: float) -> dict:
+def case_metrics(estimates: Sequence[Estimate], tti_s: float) -> dict:
     """The METRICS of one case's repetitions against the true TTI."""
     valid = [e for e in estimates if e.valid]
     tti = np.array([e.tti_s for e in valid])

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 
 from .cases import Case
 from .crlb import tti_bounds
@@ -117,7 +117,7 @@ def case_draws(case: Case, means: StreamMeans, reps: int, path: str = "fast") ->
     return draw_full(case, reps)
 
 
-def as_the_nodes_publish(method: str, draws: Draws, estimates: list[TtiEstimate]) -> list[TtiEstimate]:
+def as_the_nodes_publish(method: str, draws: Draws, estimates: list[Estimate]) -> list[Estimate]:
     """The estimates with those of saturated or lost repetitions (full path) replaced by what the
     estimator nodes publish there: SATURATED, or nothing at all (a window reset), counted as
     INSUFFICIENT_DATA."""

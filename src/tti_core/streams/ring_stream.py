@@ -20,7 +20,7 @@ import numpy as np
 
 from tti_core.streams.bookkeeping import FrameBin, FrameBinner
 from tti_core.streams.rings import DEFAULT_RING_RADII_DEG, DEFAULT_WINDOW_RADIUS_DEG, AoaEstimate, RingGeometry, \
-    RingSums, estimate_aoa, sensor_for
+    FrameRingCounts, estimate_aoa, sensor_for
 from tti_core.validation import check_int
 
 
@@ -31,7 +31,7 @@ class FrameResult:
     frame_index: int
     stamp_ns: int
     aoa: AoaEstimate
-    sums: RingSums
+    sums: FrameRingCounts
     ring_bin: FrameBin | None
 
 

@@ -71,7 +71,7 @@ def estimate_aoa(frame_counts: np.ndarray) -> AoaEstimate:
 
 
 @dataclass(frozen=True)
-class RingSums:
+class FrameRingCounts:
     """Counts (int64) and pixel numbers per ring and in the rho window; saturated if any counted
     pixel reached the readout full scale."""
 
@@ -122,7 +122,7 @@ class RingGeometry:
         """Ring of each cosine: n_rings minus the outer-radius thresholds below it (n_rings: outside)."""
         return self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
 
-    def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None) -> RingSums:
+    def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None) -> FrameRingCounts:
         """Ring and window sums of one (6, N, N) frame with the rings centred on aoa_unit."""
         if sensor_for(frame_counts) != self.sensor:
             raise ValueError(f"frame_counts shape {np.shape(frame_counts)} does not match the ring geometry's "
@@ -136,6 +136,6 @@ class RingGeometry:
         pixels = np.bincount(ring, minlength=self.n_rings + 1)[: self.n_rings]
         window = cosines > self._cos_window
         saturated = full_scale is not None and bool(np.any(counts >= full_scale))
-        return RingSums(sums=np.rint(sums).astype(np.int64), pixels=pixels.astype(np.int64),
+        return FrameRingCounts(sums=np.rint(sums).astype(np.int64), pixels=pixels.astype(np.int64),
                         window_sum=int(np.sum(counts[window], dtype=np.int64)),
                         window_pixels=int(np.count_nonzero(window)), saturated=saturated)

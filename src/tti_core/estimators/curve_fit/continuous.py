@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 from tti_core.estimators import atmosphere_marginal
 from tti_core.streams.continuous_model import ContinuousStreamModel
 
@@ -35,7 +35,7 @@ def window_bins(counts: np.ndarray) -> np.ndarray:
 
 
 def fit_continuous(counts, t_s, *, frame_period_s: float = FRAME_PERIOD_S,
-                   model: ContinuousStreamModel | None = None) -> TtiEstimate:
+                   model: ContinuousStreamModel | None = None) -> Estimate:
     """TTI (s from the end of the last frame) from the window's frames (the last N_FRAMES of
     them; stamps t_s, end of integration) on the continuous model of the source's AOA cell
     (boresight if None).
@@ -44,7 +44,7 @@ def fit_continuous(counts, t_s, *, frame_period_s: float = FRAME_PERIOD_S,
     fitters do; frames that are not the model's (another period, or not consecutive) are BAD_INPUT.
     """
     window = prepare_window(METHOD, counts, t_s, frame_period_s)
-    if isinstance(window, TtiEstimate):
+    if isinstance(window, Estimate):
         return window
     if window.counts.size < N_FRAMES:
         return invalid(METHOD, Status.INSUFFICIENT_DATA,

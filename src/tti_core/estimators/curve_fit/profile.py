@@ -37,7 +37,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import chdtri
 
-from tti_core.estimate import ConfidenceKind, Status, TtiEstimate
+from tti_core.estimate import ConfidenceKind, Estimate, Status
 from tti_core.estimators.likelihood import GROWTH_PRECISION, check_fit
 from tti_core.validation import check_range
 
@@ -180,7 +180,7 @@ def _confidence(grid_s: np.ndarray, deviance: np.ndarray, tti_s: float) -> float
 
 
 def fit_profile(counts, t_s, *, frame_period_s: float = 0.01, background_per_frame: float = 0.0,
-                level: float = 0.90, tti_bounds_s=(0.05, 60.0), c2_bounds_per_s=None) -> TtiEstimate:
+                level: float = 0.90, tti_bounds_s=(0.05, 60.0), c2_bounds_per_s=None) -> Estimate:
     """TTI (s, from the end of the last frame) as the profile-likelihood optimum of eq. 4.12.
 
     Always an estimate for valid data (OK, or AT_BOUND on a search bound); bad parameters raise
@@ -193,7 +193,7 @@ def fit_profile(counts, t_s, *, frame_period_s: float = 0.01, background_per_fra
     c2_bounds = None if c2_bounds_per_s is None else _check_bounds("c2_bounds_per_s", c2_bounds_per_s,
                                                                     None, 0.0, "1/s")
     window = prepare_window(METHOD, counts, t_s, frame_period_s)
-    if isinstance(window, TtiEstimate):
+    if isinstance(window, Estimate):
         return window
     glm = PoissonGrowthGlm(window.counts, window.t_model_s, background)
     with np.errstate(all="ignore"):
@@ -216,7 +216,7 @@ def fit_profile(counts, t_s, *, frame_period_s: float = 0.01, background_per_fra
         message = "profile flattens before a search bound: one-sided interval"
     else:
         message = "ok"
-    return check_fit(TtiEstimate(method=METHOD, status=status, message=message, tti_s=float(tti_s),
+    return check_fit(Estimate(method=METHOD, status=status, message=message, tti_s=float(tti_s),
                        iterations=profile.evaluations, standard_error_s=se_s,
                        interval_lower_s=lower_s, interval_upper_s=upper_s, interval_level=level,
                        confidence=confidence, confidence_kind=ConfidenceKind.POSTERIOR_20PCT,

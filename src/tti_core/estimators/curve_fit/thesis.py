@@ -48,7 +48,7 @@ import math
 
 import numpy as np
 
-from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, gaussian_summary, invalid
+from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Estimate, Status, gaussian_summary, invalid
 from tti_core.validation import check_int, check_positive, check_range
 
 from .window import FitWindow, prepare_window
@@ -167,7 +167,7 @@ def _uncertainty(p: np.ndarray, window: FitWindow, t: np.ndarray, w: np.ndarray)
 
 def fit_thesis(counts, t_s, *, frame_period_s: float = 0.01, zeta: float = 1.0,
                tolerance: float = 1e-5, max_iterations: int = 50, c3_guess_s: float | None = None,
-               local_average_below: float = 50.0) -> TtiEstimate:
+               local_average_below: float = 50.0) -> Estimate:
     """TTI (s, from the end of the last frame) by the thesis's Newton-Raphson log fit.
 
     Bad parameters raise ValueError; bad data returns an invalid estimate (BAD_INPUT,
@@ -181,7 +181,7 @@ def fit_thesis(counts, t_s, *, frame_period_s: float = 0.01, zeta: float = 1.0,
     check_range("local_average_below", local_average_below, 0.0, unit="counts")  # 0: never average
     c3_guess = DEFAULT_C3_GUESS_S if c3_guess_s is None else check_positive("c3_guess_s", c3_guess_s, "s")
     window = prepare_window(METHOD, counts, t_s, frame_period_s)
-    if isinstance(window, TtiEstimate):
+    if isinstance(window, Estimate):
         return window
     with np.errstate(all="ignore"):
         values, t, frames = local_average(window.counts, window.t_model_s, local_average_below)
@@ -193,7 +193,7 @@ def fit_thesis(counts, t_s, *, frame_period_s: float = 0.01, zeta: float = 1.0,
         tti_s = p[2] / zeta  # eq. 4.29
         se_s = _uncertainty(p, window, t, w) / zeta
     lower, upper, confidence = gaussian_summary(float(tti_s), float(se_s))
-    return TtiEstimate(method=METHOD, status=Status.OK, message=message, tti_s=float(tti_s),
+    return Estimate(method=METHOD, status=Status.OK, message=message, tti_s=float(tti_s),
                        iterations=iterations, standard_error_s=se_s,
                        interval_lower_s=max(lower, 0.0), interval_upper_s=upper,
                        interval_level=INTERVAL_LEVEL, confidence=confidence,

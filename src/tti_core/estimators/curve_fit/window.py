@@ -6,7 +6,7 @@ time axis whose origin is the end of the last frame, so its c3 is directly the r
 
     t_model_s = t_s - t_s[-1] - frame_period_s / 2      (all <= -frame_period_s / 2)
 
-Bad data never raises (docs/design.md 9): `prepare_window` returns an invalid `TtiEstimate` saying why.
+Bad data never raises (docs/design.md 9): `prepare_window` returns an invalid `Estimate` saying why.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 
 #: Fewest frames a fit accepts: 3 parameters plus at least 7 residual degrees of freedom.
 MIN_FRAMES = 10
@@ -40,7 +40,7 @@ def model_times_s(t_s, frame_period_s: float) -> np.ndarray:
     return t_s - t_s[-1] - 0.5 * frame_period_s
 
 
-def prepare_window(method: str, counts, t_s, frame_period_s: float) -> FitWindow | TtiEstimate:
+def prepare_window(method: str, counts, t_s, frame_period_s: float) -> FitWindow | Estimate:
     """Check a window; return it as a FitWindow, or an invalid estimate saying what is wrong."""
     try:
         counts = np.asarray(counts, dtype=float)

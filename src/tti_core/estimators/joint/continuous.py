@@ -8,7 +8,7 @@ joint/continuous_exact (the exact physics, about a second a window) stay beside 
 """
 from __future__ import annotations
 
-from tti_core.estimate import Status, TtiEstimate, invalid
+from tti_core.estimate import Estimate, Status, invalid
 from tti_core.estimators import atmosphere_marginal
 from tti_core.streams.continuous_model import ContinuousStreamModel
 
@@ -17,7 +17,7 @@ from .poisson import stream_cells
 METHOD = "joint/continuous"
 
 
-def estimate_joint_continuous(rings, window, model: ContinuousStreamModel | None = None) -> TtiEstimate:
+def estimate_joint_continuous(rings, window, model: ContinuousStreamModel | None = None) -> Estimate:
     """TTI (s from the window's end) from the ring sums (20, 3) and the window frames (200,) of
     the same frames; either may be None. The statuses and stream faults of joint/poisson's
     estimate_joint: one stream unusable gives STREAM_FAULT with the other's estimate."""

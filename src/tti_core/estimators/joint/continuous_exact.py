@@ -60,7 +60,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 from scipy.special import gammaln, ndtr
 
-from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, invalid, log_tti_summary
+from tti_core.estimate import INTERVAL_LEVEL, ConfidenceKind, Estimate, Status, invalid, log_tti_summary
 from tti_core.estimators.likelihood import PRESET_PRECISION, check_fit
 from tti_core.physics import constants as c
 from tti_core.physics.atmosphere import N_PRESETS, Atmosphere, preset
@@ -392,19 +392,19 @@ def preset_marginal(cells: Cells, counts: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def estimate_joint_continuous(rings, window, model: ContinuousModel | None = None,
-                              preset_prior_mass: float = PRESET_PRIOR_MASS) -> TtiEstimate:
+                              preset_prior_mass: float = PRESET_PRIOR_MASS) -> Estimate:
     """TTI (s from the window's end) from the ring sums (n_bins, 3) and the window frames
     (n_bins * 10,), either may be None: as joint.estimate_joint (same statuses and faults), with the
     atmosphere continuous (module docstring). The message names the fitted atmosphere, or why
     joint/poisson's value is given."""
     start = time.process_time()
     parts = posterior_parts(rings, window, model)
-    estimate = parts if isinstance(parts, TtiEstimate) else parts.estimate(preset_prior_mass)
+    estimate = parts if isinstance(parts, Estimate) else parts.estimate(preset_prior_mass)
     return check_fit(estimate, stream_cells(rings, window)[1], 6, PRESET_PRECISION).with_compute_time(  # J T v O3 V arena
         time.process_time() - start)
 
 
-def posterior_parts(rings, window, model: ContinuousModel | None = None) -> TwoParts | TtiEstimate:
+def posterior_parts(rings, window, model: ContinuousModel | None = None) -> TwoParts | Estimate:
     """The window's posterior under each part of the prior (TwoParts: mixing them for any preset
     prior mass is cheap), or the invalid estimate where there is nothing to fit."""
     model = model or continuous_model()
@@ -446,7 +446,7 @@ class TwoParts:
     (ln T knots, CDF) and log evidence per unit of its prior mass (continuous: None where no
     peak was found); the stream fault, if any."""
 
-    presets: TtiEstimate
+    presets: Estimate
     preset_cdf: tuple[np.ndarray, np.ndarray]
     preset_log_evidence: float
     fault: str
@@ -455,7 +455,7 @@ class TwoParts:
     best: Peak | None = None
     kept: int = 0
 
-    def estimate(self, preset_prior_mass: float = PRESET_PRIOR_MASS) -> TtiEstimate:
+    def estimate(self, preset_prior_mass: float = PRESET_PRIOR_MASS) -> Estimate:
         """The estimate under the two-part prior with that mass on the presets (module docstring), or
         the preset part alone where no continuous peak was found."""
         estimate = self._mixed(check_range("preset_prior_mass", preset_prior_mass, 0.0, 1.0,
@@ -474,7 +474,7 @@ class TwoParts:
         top = max(log_c, log_d)
         return math.exp(log_d - top) / (math.exp(log_d - top) + math.exp(log_c - top))
 
-    def _mixed(self, mass: float) -> TtiEstimate:
+    def _mixed(self, mass: float) -> Estimate:
         presets, best = self.presets, self.best
         if best is None:
             return replace(presets, message="no continuous peak (singular information): the preset part alone")
@@ -490,7 +490,7 @@ class TwoParts:
         if w_d >= 0.5:
             return replace(presets, tti_s=mean, standard_error_s=sd, interval_lower_s=lower, interval_upper_s=upper,
                            confidence=confidence, message=where + (f"; {presets.message}" if presets.message else ""))
-        return TtiEstimate(
+        return Estimate(
             method=METHOD, status=Status.OK, message=where,
             tti_s=mean, range_m=math.exp(x + y), velocity_mps=math.exp(y), intensity_mw_sr=math.exp(best.params[0]),
             atmosphere_index=presets.atmosphere_index, iterations=presets.iterations, standard_error_s=sd,

@@ -43,7 +43,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.special import xlogy
 
-from tti_core.estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate, invalid
+from tti_core.estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, ConfidenceKind, Estimate, Status, invalid
 from tti_core.estimators.likelihood import INTENSITY_PRIOR_MW_SR, P_FLOOR, PRESET_PRECISION, check_fit, window_counts
 
 from .model import JointModel, default_model
@@ -53,8 +53,8 @@ METHOD = "joint/poisson"
 
 
 def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, scored: int,
-              intensity: bool = True) -> TtiEstimate:
-    """The TtiEstimate of a scored posterior.
+              intensity: bool = True) -> Estimate:
+    """The Estimate of a scored posterior.
 
     tti_s, standard_error_s, interval, confidence: of the TTI posterior (atmosphere marginalized).
     range_m, velocity_mps: at the posterior's best cell (means would average the modes of
@@ -75,7 +75,7 @@ def summarize(model: JointModel, mode: str, counts: np.ndarray, cells: Cells, sc
     x, y, hx, hy = cells.x[top], cells.y[top], cells.hx[top], cells.hy[top]
     at_edge = (min(abs(x + y - b) for b in model.log_range_bounds) <= hx + hy
                or min(abs(y - b) for b in model.log_velocity_bounds) <= hy)
-    return TtiEstimate(
+    return Estimate(
         method=METHOD, status=Status.AT_BOUND if at_edge or not intensity else Status.OK,
         message=(f"the total needs an intensity outside the prior {INTENSITY_PRIOR_MW_SR} mW/sr: matched on the "
                  "shapes alone" if not intensity else "posterior truncated by the edge of the prior box" if at_edge
@@ -109,7 +109,7 @@ def stream_cells(rings, window, n_bins: int = 20, frames_per_bin: int = 10) -> t
     ring_problem, window_problem = "missing", "missing"
     if rings is not None:
         z = window_counts(METHOD, rings, 3 * n_bins)
-        ring_problem = z.message if isinstance(z, TtiEstimate) else ""
+        ring_problem = z.message if isinstance(z, Estimate) else ""
     if window is not None:
         frames = _window_frames(window, n_bins * frames_per_bin)
         window_problem = frames if isinstance(frames, str) else ""
@@ -130,7 +130,7 @@ def stream_cells(rings, window, n_bins: int = 20, frames_per_bin: int = 10) -> t
     return "", np.zeros(0), f"ring stream: {ring_problem}; window stream: {window_problem}"
 
 
-def estimate_joint(rings, window, model: JointModel | None = None) -> TtiEstimate:
+def estimate_joint(rings, window, model: JointModel | None = None) -> Estimate:
     """TTI (s from the end of the window) from the ring sums (n_bins, 3) and the window frames
     (n_bins * 10,) of the same frames; either may be None.
 

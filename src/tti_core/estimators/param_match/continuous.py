@@ -9,7 +9,7 @@ posterior) and the thesis's searches stay beside it.
 """
 from __future__ import annotations
 
-from tti_core.estimate import TtiEstimate
+from tti_core.estimate import Estimate
 from tti_core.estimators import atmosphere_marginal
 from tti_core.estimators.likelihood import window_counts
 from tti_core.streams.continuous_model import ContinuousStreamModel
@@ -17,10 +17,10 @@ from tti_core.streams.continuous_model import ContinuousStreamModel
 METHOD = "param_match/continuous"
 
 
-def estimate_continuous(z, model: ContinuousStreamModel | None = None) -> TtiEstimate:
+def estimate_continuous(z, model: ContinuousStreamModel | None = None) -> Estimate:
     """TTI (s from the window's end) from one window of ring sums (20, 3); bad or empty sums give
     the invalid estimate that says why (BAD_INPUT, NO_SIGNAL)."""
     counts = window_counts(METHOD, z, 3 * atmosphere_marginal.N_BINS)
-    if isinstance(counts, TtiEstimate):
+    if isinstance(counts, Estimate):
         return counts
     return atmosphere_marginal.estimate(METHOD, "rings", counts, model)

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import xlogy
 
-from tti_core.estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, ConfidenceKind, Status, TtiEstimate
+from tti_core.estimate import CONFIDENCE_FRACTION, INTERVAL_LEVEL, ConfidenceKind, Estimate, Status
 from tti_core.estimators.likelihood import INTENSITY_PRIOR_MW_SR, PRESET_PRECISION, PRIOR_CONFLICT, check_fit, \
     intensity_term
 from tti_core.estimators.param_match.canonical_set import CanonicalSet
@@ -87,17 +87,17 @@ class Quadrature:
     with_intensity: bool  # b is in log_like (False: the window's total overruled the intensity prior)
 
 
-def estimate_poisson(z, cset: CanonicalSet | None = None) -> TtiEstimate:
+def estimate_poisson(z, cset: CanonicalSet | None = None) -> Estimate:
     """Posterior-mean TTI with interval and confidence from the multinomial likelihood."""
     start = time.process_time()
     prepared = prepare(METHOD, z, cset)
-    if isinstance(prepared, TtiEstimate):
+    if isinstance(prepared, Estimate):
         return prepared
     counts, cset = prepared
     return _summary(cset, counts, posterior_quadrature(cset, counts), start)
 
 
-def estimate_poisson_batch(windows, cset: CanonicalSet | None = None) -> list[TtiEstimate]:
+def estimate_poisson_batch(windows, cset: CanonicalSet | None = None) -> list[Estimate]:
     """estimate_poisson of each window, the screening of all of them done as one float32 GEMM.
 
     For an evaluation campaign's repetitions of a case: one pass over the set's log_p view for
@@ -108,7 +108,7 @@ def estimate_poisson_batch(windows, cset: CanonicalSet | None = None) -> list[Tt
     """
     start = time.process_time()
     prepared = [prepare(METHOD, z, cset) for z in windows]
-    valid = [i for i, p in enumerate(prepared) if not isinstance(p, TtiEstimate)]
+    valid = [i for i, p in enumerate(prepared) if not isinstance(p, Estimate)]
     if not valid:
         return prepared
     cset = prepared[valid[0]][1]
@@ -357,7 +357,7 @@ def _smoothed_cdf(x, tti_sorted, weights_sorted, half_width: float):
     return (ramp_integral(x + half_width) - ramp_integral(x - half_width)) / (2.0 * half_width)
 
 
-def _summary(cset: CanonicalSet, counts, quad: Quadrature, start: float) -> TtiEstimate:
+def _summary(cset: CanonicalSet, counts, quad: Quadrature, start: float) -> Estimate:
     """Posterior moments, interval and confidence from the quadrature; ML intensity and deviance."""
     weights = np.exp(quad.log_like - quad.log_like.max())
     weights /= weights.sum()
@@ -384,7 +384,7 @@ def _summary(cset: CanonicalSet, counts, quad: Quadrature, start: float) -> TtiE
          f"{INTENSITY_PRIOR_MW_SR[1]:g}" + ("" if quad.with_intensity else ": matched on the ring shapes alone"),
          not (quad.with_intensity and INTENSITY_PRIOR_MW_SR[0] <= intensity <= INTENSITY_PRIOR_MW_SR[1])),
     ) if hit]
-    return check_fit(TtiEstimate(  # 4 fitted: atmosphere, range, velocity, and the intensity (the multinomial's total)
+    return check_fit(Estimate(  # 4 fitted: atmosphere, range, velocity, and the intensity (the multinomial's total)
         method=METHOD,
         status=Status.AT_BOUND if bounds else Status.OK,
         message="; ".join(bounds),

@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 
-from tti_core.estimate import ConfidenceKind, Status, TtiEstimate
+from tti_core.estimate import ConfidenceKind, Estimate, Status
 from tti_core.estimators.param_match.canonical_set import CanonicalSet
 from tti_core.estimators.param_match.window import prepare
 
@@ -45,11 +45,11 @@ ABORT_AFTER = 5  # successive increases that abort a sweep (3.4.2)
 FLOAT32_SLACK = 1e-5  # entries within this (times |z|) of the float32 best are rescored in float64
 
 
-def estimate_exhaustive(z, cset: CanonicalSet | None = None) -> TtiEstimate:
+def estimate_exhaustive(z, cset: CanonicalSet | None = None) -> Estimate:
     """Best entry of the whole set by eq. 3.8 (the sequential search of 3.4)."""
     start = time.process_time()
     prepared = prepare(METHOD_EXHAUSTIVE, z, cset)
-    if isinstance(prepared, TtiEstimate):
+    if isinstance(prepared, Estimate):
         return prepared
     counts, cset = prepared
     scores = cset.unit @ counts.astype(np.float32)  # eq. 3.8 for every entry
@@ -59,11 +59,11 @@ def estimate_exhaustive(z, cset: CanonicalSet | None = None) -> TtiEstimate:
 
 
 def estimate_coarse_to_fine(z, cset: CanonicalSet | None = None, stride: int = STRIDE, keep: int = KEEP,
-                            abort_after: int = ABORT_AFTER) -> TtiEstimate:
+                            abort_after: int = ABORT_AFTER) -> Estimate:
     """Best entry found by the coarse-to-fine search with abort conditions (3.4.1, 3.4.2)."""
     start = time.process_time()
     prepared = prepare(METHOD, z, cset)
-    if isinstance(prepared, TtiEstimate):
+    if isinstance(prepared, Estimate):
         return prepared
     counts, cset = prepared
     order = search_order(cset.atmospheres)
@@ -134,14 +134,14 @@ def _sorted_unique(flat: np.ndarray) -> np.ndarray:
 
 
 def _estimate(method: str, cset: CanonicalSet, counts: np.ndarray, best: int, score: float, scored: int,
-              start: float) -> TtiEstimate:
+              start: float) -> Estimate:
     """The estimate of entry `best`: range and velocity read off the grid (3.2.2), TTI = R / v."""
     a, v, r = (int(i) for i in cset.grid_index(best))
     norm_z = float(np.linalg.norm(counts))
     norm_h = float(np.linalg.norm(cset.means[best].astype(np.float64)))
     cosine = min(1.0, max(-1.0, score / norm_z))
     at_edge = r in (0, cset.grid_shape[2] - 1) or v in (0, cset.grid_shape[1] - 1)
-    return TtiEstimate(
+    return Estimate(
         method=method,
         status=Status.AT_BOUND if at_edge else Status.OK,
         message="best entry on the edge of the range or velocity grid" if at_edge else "",

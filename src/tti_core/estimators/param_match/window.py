@@ -6,14 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from tti_core.estimate import TtiEstimate
+from tti_core.estimate import Estimate
 from tti_core.estimators.likelihood import window_counts
 from tti_core.estimators.param_match.canonical_set import CanonicalSet, load_canonical_set
 
 
-def prepare(method: str, z, cset: CanonicalSet | None) -> tuple[np.ndarray, CanonicalSet] | TtiEstimate:
+def prepare(method: str, z, cset: CanonicalSet | None) -> tuple[np.ndarray, CanonicalSet] | Estimate:
     """The checked window and the set to match it against (the default set, loaded once, if None)."""
     counts = window_counts(method, z)
-    if isinstance(counts, TtiEstimate):
+    if isinstance(counts, Estimate):
         return counts
     return counts, cset or load_canonical_set()
