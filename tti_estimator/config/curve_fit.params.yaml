@@ -9,7 +9,7 @@
     # calibrated, in a worker process); hybrid: the thesis Newton-Raphson seeded by the coarse
     # canonical-set estimate of the same instant's ring bins (thesis 5.5; subscribes uv/rings too);
     # profile: Poisson profile likelihood of eq. 4.12 (always an estimate); thesis: Newton-Raphson
-    # on log data (4.3); one of: continuous, hybrid, profile, thesis
+    # on log data (4.3); one of: continuous, thesis, hybrid, profile
     method: 'continuous'
     # continuous: worker methods: estimate every window in order (replays, --fast runs, regression
     # tests: the estimates arrive late if the worker falls behind) instead of the newest whenever

@@ -8,7 +8,7 @@
     # continuous: the atmosphere continuous, marginalized (improved, in a worker process); poisson:
     # multinomial likelihood with posterior over the 27 presets; thesis: eq. 3.8 dot product,
     # coarse-to-fine search (3.4); thesis_exhaustive: eq. 3.8, every entry; one of: continuous,
-    # thesis, thesis_exhaustive, poisson
+    # poisson, thesis, thesis_exhaustive
     method: 'continuous'
     # continuous: worker methods: estimate every window in order (replays, --fast runs, regression
     # tests: the estimates arrive late if the worker falls behind) instead of the newest whenever
