@@ -38,10 +38,11 @@ $(STAMPS)/built: $(STAMPS)/venv $(PKG_INPUTS) scripts/build.sh
 	@touch $@
 
 ## test: the suite CI runs (unit, statistical cut, node, bag and replay tests), in TEST_WORKERS
-## processes (pytest-xdist; each has a ROS_DOMAIN_ID of its own: tests/conftest.py)
+## processes (pytest-xdist; each has a ROS_DOMAIN_ID of its own: tests/conftest.py); it ends with
+## the 15 slowest tests, where the suite's time goes
 TEST_WORKERS ?= 2
 test: setup
-	@scripts/run.sh python -m pytest -q -n $(TEST_WORKERS) -m "not slow" $(PYTEST_ARGS)
+	@scripts/run.sh python -m pytest -q -n $(TEST_WORKERS) -m "not slow" --durations=15 $(PYTEST_ARGS)
 
 ## test-compat: the same suite on the compat lane (Python 3.12, numpy 1.26.4, scipy 1.11.4); CI runs both
 test-compat:
