@@ -89,7 +89,7 @@ $(EVAL_DIR)/%/results.csv: $(EVAL_SOURCES) | setup
 
 ## bench: the latency, throughput and memory benchmarks; each writes bench/results/NAME.json
 ## (kernel generation, bench_tables.py, and the campaign cost, bench_eval.py, are run by hand)
-BENCHES ?= bench_render bench_param_match bench_curve_fit bench_joint_tracker bench_pipeline
+BENCHES ?= bench_render bench_aoa_rings bench_param_match bench_curve_fit bench_joint_tracker bench_pipeline
 bench: setup
 	@for b in $(BENCHES); do echo "== $$b"; scripts/run.sh python bench/$$b.py || exit 1; done
 

@@ -7,7 +7,8 @@ import pytest
 from tti_core.physics.atmosphere import Atmosphere
 from tti_core.physics.engagement import Engagement
 from tti_core.physics.imager import Imager
-from tti_core.streams.rings import RingGeometry, check_radii, estimate_aoa
+from tti_core.streams.rings import BACKGROUND_ANNULUS_PITCHES, CENTROID_RADIUS_PITCHES, RingGeometry, _median, \
+    check_radii, estimate_aoa
 from tti_core.physics.sensor import SensorArray, unit_from_az_el
 
 CLEAR = Atmosphere(10.0, 50.0, "maritime")
@@ -61,6 +62,62 @@ def test_ring_sums_are_exact_integer_sums_of_member_pixels():
     assert set(faces) == {0, 2, 4}
 
 
+def random_directions(rng, n):
+    """n uniform directions on the sphere and the sensor corners (where three sensors meet)."""
+    units = rng.normal(size=(n, 3))
+    corners = [unit_from_az_el(math.pi / 4, CORNER_EL), unit_from_az_el(-3 * math.pi / 4, -CORNER_EL)]
+    return list(units / np.linalg.norm(units, axis=1, keepdims=True)) + corners
+
+
+@pytest.mark.parametrize("n_pixels, radii_deg, window_deg", [
+    (8, (2.5, 14.0, 45.0), 10.0), (13, (5.0, 30.0), 20.0), (100, (2.5, 14.0, 45.0), 10.0),
+    (64, (10.0, 90.0, 170.0), 175.0)])
+def test_ring_sums_from_the_pixels_in_reach_equal_those_over_every_pixel(n_pixels, radii_deg, window_deg):
+    """Only pixels whose tiles are within reach are read (from the anchor pixel's cached set, or
+    the AOA's own when the anchor is far): the sums are those of the rule over every pixel."""
+    sensor = SensorArray(n_pixels)
+    geometry = RingGeometry(sensor, radii_deg, window_deg)
+    rng = np.random.default_rng(n_pixels)
+    for aoa in random_directions(rng, 6):
+        counts = rng.integers(0, 65535, size=sensor.shape, dtype=np.uint16)
+        ring, window = geometry.membership(aoa)
+        flat = counts.reshape(-1).astype(np.int64)
+        expected = [flat[ring == i].sum() for i in range(geometry.n_rings)]
+        pixels = [np.count_nonzero(ring == i) for i in range(geometry.n_rings)]
+        near = int(sensor.flat_index(aoa))
+        far = int(sensor.flat_index(-aoa))
+        for anchor in (None, near, far, near):  # no anchor, its cache filled, a far one, the cache reused
+            result = geometry.ring_sums(counts, aoa, anchor=anchor)
+            assert list(result.sums) == expected and list(result.pixels) == pixels
+            assert result.window_sum == flat[window].sum() and result.window_pixels == np.count_nonzero(window)
+
+
+def aoa_over_every_pixel(counts, sensor):
+    """estimate_aoa's rule applied to every pixel of the frame (no tiles)."""
+    flat = counts.reshape(-1).astype(float)
+    units = sensor.flat_unit_vectors
+    peak = int(np.argmax(flat))
+    cosines = units @ units[peak]
+    inner, outer = np.cos(np.multiply(BACKGROUND_ANNULUS_PITCHES, sensor.pitch_rad))
+    background = float(np.median(flat[(cosines <= inner) & (cosines > outer)]))
+    near = np.flatnonzero(cosines > np.cos(CENTROID_RADIUS_PITCHES * sensor.pitch_rad))
+    direction = np.maximum(flat[near] - background, 0.0) @ units[near]
+    return peak, background, direction / np.linalg.norm(direction)
+
+
+@pytest.mark.parametrize("n_pixels", [8, 13, 128])
+def test_aoa_from_the_pixels_near_the_peak_equals_that_over_every_pixel(imager, n_pixels):
+    sensor = SensorArray(n_pixels)
+    rng = np.random.default_rng(7 + n_pixels)
+    for aoa in random_directions(rng, 6):
+        counts = rng.poisson(2.0, size=sensor.shape)
+        counts.reshape(-1)[sensor.flat_index(aoa)] += 300
+        estimate = estimate_aoa(counts)
+        peak, background, unit = aoa_over_every_pixel(counts, sensor)
+        assert (estimate.peak_index, estimate.background_counts) == (peak, background)
+        np.testing.assert_allclose(estimate.unit, unit, rtol=0, atol=1e-14)
+
+
 def test_ring_areas_match_their_solid_angles():
     sensor = SensorArray(128)
     geometry = RingGeometry(sensor)
@@ -101,3 +158,10 @@ def test_custom_radii_and_frame_shape_checks():
         geometry.ring_sums(np.zeros((6, 8, 8)), [1, 0, 0])
     with pytest.raises(ValueError, match="shape"):
         estimate_aoa(np.zeros((5, 8, 8)))
+
+
+def test_the_median_of_the_background_is_numpys():
+    rng = np.random.default_rng(11)
+    for k in (1, 2, 7, 8, 101, 144):
+        values = rng.poisson(3.0, size=k).astype(float)
+        assert _median(values) == np.median(values)

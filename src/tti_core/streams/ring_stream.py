@@ -62,8 +62,10 @@ class RingIntegrator:
         """AOA on the sum of the last aoa_frames consecutive frames (this one included)."""
         if self._last_index is None or frame_index != self._last_index + 1 or self._sum is None:
             self._recent.clear()
-            self._sum = np.zeros(counts.shape, dtype=np.int64)
-        frame = counts.astype(np.int64)
+            self._sum = np.zeros(counts.shape, dtype=np.int32)  # 1000 frames of 16-bit counts fit
+        if self.aoa_frames == 1:
+            return estimate_aoa(counts)
+        frame = np.array(counts, copy=True)  # the caller may reuse its buffer
         self._recent.append(frame)
         self._sum += frame
         if len(self._recent) > self.aoa_frames:
@@ -75,7 +77,7 @@ class RingIntegrator:
         geometry = self.geometry(counts)
         aoa = self._aoa(frame_index, counts)
         self._last_index = frame_index
-        sums = geometry.ring_sums(counts, aoa.unit, full_scale)
+        sums = geometry.ring_sums(counts, aoa.unit, full_scale, anchor=aoa.peak_index)
         ring_bin = None
         if aoa.detected:
             ring_bin = self.binner.add(frame_index, stamp_ns, sums.sums, sums.pixels, sums.saturated,

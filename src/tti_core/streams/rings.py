@@ -4,10 +4,14 @@ AOA: the brightest pixel, refined by a weighted centroid of pixel-centre unit ve
 (any sensors the neighbourhood touches). Rings: all pixels, on any sensor, whose centre lies at an
 angle from the AOA within [0, r1), [r1, r2), [r2, r3) (default 2.5, 14, 45 degrees), and the rho
 window [0, rho) (default 10 degrees). Membership uses cosine thresholds on precomputed pixel
-unit vectors, so one frame costs a matrix-vector product and a few comparisons.
+unit vectors. Only the pixels that can lie within reach are looked at: PixelTiles groups them
+in square tiles, and a tile is skipped when its bounding cone is out of reach, so one frame's
+AOA touches a few hundred pixels and its rings the 15 % of the sphere within 45 degrees (the
+result is the same as testing every pixel: a skipped pixel is provably out of reach).
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -25,9 +29,72 @@ BACKGROUND_ANNULUS_PITCHES = (3.0, 6.0)
 DETECTION_SIGMAS = 5.0
 
 
+#: Side of a PixelTiles tile [pixels]: small enough that a tile's cone is tight (a 45 deg query
+#: reads 1.2 times the pixels in reach at 128 x 128), large enough that the tiles are few.
+TILE_PIXELS = 8
+#: Slack on a tile's reach [rad]: far above the rounding of the cosines, far below a pixel.
+TILE_SLACK_RAD = 1e-9
+#: RingGeometry keeps the pixels within reach of this many recent anchor pixels (the AOA's peak
+#: pixel: a source stays on the same few pixels for many frames) [design].
+ANCHOR_CACHE = 16
+#: An anchor's pixels serve every AOA this close to its centre [centre pixel pitches]: beyond the
+#: centroid's CENTROID_RADIUS_PITCHES, so an AOA always falls within reach of its own peak pixel.
+ANCHOR_MARGIN_PITCHES = 2.0
+
+
+class PixelTiles:
+    """The flat pixels of a SensorArray grouped in square tiles, each with a bounding cone, to find
+    every pixel whose centre may lie within an angle of a direction without testing them all.
+
+    Pixels are stored tile by tile (`order`: their flat indices; `x, y, z`: their unit vectors'
+    components, contiguous for fast gathers)."""
+
+    def __init__(self, sensor: SensorArray, tile_pixels: int = TILE_PIXELS):
+        n = sensor.n_pixels
+        face, row, col = np.unravel_index(np.arange(6 * n * n), sensor.shape)
+        tiles_per_side = -(-n // tile_pixels)
+        tile = (face * tiles_per_side + row // tile_pixels) * tiles_per_side + col // tile_pixels
+        self.order = np.argsort(tile, kind="stable")
+        counts = np.bincount(tile, minlength=6 * tiles_per_side**2)
+        self._starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+        self._counts = counts
+        units = sensor.flat_unit_vectors[self.order]
+        self.x, self.y, self.z = (np.ascontiguousarray(units[:, k]) for k in range(3))
+        centre = np.add.reduceat(units, self._starts)
+        self._centres = centre / np.linalg.norm(centre, axis=1, keepdims=True)
+        cos_to_centre = np.einsum("ij,ij->i", units, np.repeat(self._centres, counts, axis=0))
+        self._radius_rad = np.arccos(np.clip(np.minimum.reduceat(cos_to_centre, self._starts), -1.0, 1.0))
+
+    def positions_within(self, unit: np.ndarray, radius_rad: float) -> np.ndarray:
+        """Positions (into order, x, y, z) of the pixels of every tile that may hold a pixel
+        centre within radius_rad of the unit vector: a superset of those pixels."""
+        reach = np.minimum(radius_rad + self._radius_rad + TILE_SLACK_RAD, np.pi)
+        tiles = np.flatnonzero(self._centres @ unit >= np.cos(reach))
+        counts = self._counts[tiles]
+        return np.repeat(self._starts[tiles] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+
+    def within(self, unit: np.ndarray, radius_rad: float) -> np.ndarray:
+        """Sorted flat indices of the pixels positions_within finds."""
+        return np.sort(self.order[self.positions_within(unit, radius_rad)])
+
+
+def cosines_to(xyz, unit: np.ndarray) -> np.ndarray:
+    """Dot products of unit vectors given by their components (x, y, z) with a unit vector,
+    elementwise in a fixed order: the same bits whichever pixels are taken and on any BLAS (a
+    pixel on a ring's edge falls on the same side in ring_sums and membership)."""
+    x, y, z = xyz
+    return x * unit[0] + y * unit[1] + z * unit[2]
+
+
 @lru_cache(maxsize=8)
 def _sensor(n_pixels: int) -> SensorArray:
     return SensorArray(n_pixels)
+
+
+@lru_cache(maxsize=8)
+def pixel_tiles(sensor: SensorArray) -> PixelTiles:
+    """The PixelTiles of a sensor array (made once per size)."""
+    return PixelTiles(sensor)
 
 
 def sensor_for(frame_counts: np.ndarray) -> SensorArray:
@@ -51,23 +118,46 @@ class AoaEstimate:
     background_counts: float
 
 
+@lru_cache(maxsize=256)
+def _neighbourhood(sensor: SensorArray, peak: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(background annulus pixels, centroid pixels, the centroid pixels' unit vectors) around a peak
+    pixel, flat indices in order: the same ones frame after frame while a source stays on it."""
+    units = sensor.flat_unit_vectors
+    local = pixel_tiles(sensor).within(units[peak], BACKGROUND_ANNULUS_PITCHES[1] * sensor.pitch_rad)
+    cosines = units[local] @ units[peak]
+    inner, outer = np.cos(np.multiply(BACKGROUND_ANNULUS_PITCHES, sensor.pitch_rad))
+    near = local[cosines > np.cos(CENTROID_RADIUS_PITCHES * sensor.pitch_rad)]
+    return local[(cosines <= inner) & (cosines > outer)], near, units[near]
+
+
+def _median(values: np.ndarray) -> float:
+    """np.median of a 1-D float array, the same bits, in two numpy calls instead of a dozen (it runs
+    once a frame, where each numpy call costs more than the arithmetic)."""
+    k = values.size
+    if k == 0:
+        return float("nan")
+    m = k // 2
+    if k % 2:
+        return float(np.partition(values, m)[m])
+    part = np.partition(values, (m - 1, m))
+    return float((part[m - 1] + part[m]) / 2)
+
+
 def estimate_aoa(frame_counts: np.ndarray) -> AoaEstimate:
     """Brightest pixel over the six sensors, refined by a background-subtracted weighted centroid."""
     sensor = sensor_for(frame_counts)
-    counts = np.asarray(frame_counts, dtype=float).reshape(-1)
-    units = sensor.flat_unit_vectors
-    peak = int(np.argmax(counts))
-    cosines = units @ units[peak]
-    inner, outer = np.cos(np.multiply(BACKGROUND_ANNULUS_PITCHES, sensor.pitch_rad))
-    background = float(np.median(counts[(cosines <= inner) & (cosines > outer)]))
-    detected = bool(counts[peak] - background > DETECTION_SIGMAS * np.sqrt(max(background, 1.0)))
-    near = np.flatnonzero(cosines > np.cos(CENTROID_RADIUS_PITCHES * sensor.pitch_rad))
-    weights = np.maximum(counts[near] - background, 0.0)
-    direction = weights @ units[near] if weights.sum() > 0 else units[peak]
+    flat = np.asarray(frame_counts).reshape(-1)
+    peak = int(np.argmax(flat))
+    annulus, near, near_units = _neighbourhood(sensor, peak)
+    background = _median(flat[annulus].astype(float))
+    peak_counts = float(flat[peak])
+    detected = bool(peak_counts - background > DETECTION_SIGMAS * np.sqrt(max(background, 1.0)))
+    weights = np.maximum(flat[near] - background, 0.0)
+    direction = weights @ near_units if weights.sum() > 0 else sensor.flat_unit_vectors[peak]
     unit = direction / np.linalg.norm(direction)
     az, el = az_el_from_unit(unit)
     return AoaEstimate(azimuth_rad=float(az), elevation_rad=float(el), unit=unit, detected=detected,
-                       peak_index=peak, peak_counts=float(counts[peak]), background_counts=background)
+                       peak_index=peak, peak_counts=peak_counts, background_counts=background)
 
 
 @dataclass(frozen=True)
@@ -100,6 +190,9 @@ class RingGeometry:
         self.window_radius_deg = check_radii("window_radius_deg", window_radius_deg)[0]
         self._cos_outer_ascending = np.cos(np.radians(self.radii_deg))[::-1].copy()
         self._cos_window = np.cos(np.radians(self.window_radius_deg))
+        self._reach_rad = np.radians(max(self.radii_deg[-1], self.window_radius_deg))
+        self._anchor_margin_rad = ANCHOR_MARGIN_PITCHES * sensor.pitch_rad
+        self._anchors: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()
 
     @property
     def n_rings(self) -> int:
@@ -116,26 +209,50 @@ class RingGeometry:
 
     def _cosines(self, aoa_unit) -> np.ndarray:
         """cos(angle from the AOA) of every flat pixel's centre."""
-        return self.sensor.flat_unit_vectors @ (np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit))
+        unit = np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit)
+        return cosines_to(self.sensor.flat_unit_vectors.T, unit)
 
     def _ring_index(self, cosines: np.ndarray) -> np.ndarray:
         """Ring of each cosine: n_rings minus the outer-radius thresholds below it (n_rings: outside)."""
         return self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
 
-    def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None) -> FrameRingCounts:
-        """Ring and window sums of one (6, N, N) frame with the rings centred on aoa_unit."""
+    def _pixels_within_reach(self, unit: np.ndarray, anchor: int | None) -> tuple[np.ndarray, np.ndarray]:
+        """(flat indices, (3, n) unit vectors) of pixels including every one within the widest radius
+        of unit: the anchor pixel's cached set when unit is within its margin, else unit's own."""
+        units = self.sensor.flat_unit_vectors
+        if anchor is None or units[anchor] @ unit < np.cos(self._anchor_margin_rad):
+            tiles = pixel_tiles(self.sensor)
+            at = tiles.positions_within(unit, self._reach_rad)
+            return tiles.order[at], np.stack((tiles.x[at], tiles.y[at], tiles.z[at]))
+        if anchor not in self._anchors:
+            reach = self._reach_rad + self._anchor_margin_rad
+            index = pixel_tiles(self.sensor).within(units[anchor], reach)
+            index = index[units[index] @ units[anchor] >= np.cos(min(reach + TILE_SLACK_RAD, np.pi))]
+            self._anchors[anchor] = index, np.ascontiguousarray(units[index].T)
+            if len(self._anchors) > ANCHOR_CACHE:
+                self._anchors.popitem(last=False)
+        self._anchors.move_to_end(anchor)
+        return self._anchors[anchor]
+
+    def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None,
+                  anchor: int | None = None) -> FrameRingCounts:
+        """Ring and window sums of one (6, N, N) frame with the rings centred on aoa_unit; anchor, a
+        flat pixel index near aoa_unit (the AOA's peak pixel), lets the pixels within reach be reused."""
         if sensor_for(frame_counts) != self.sensor:
             raise ValueError(f"frame_counts shape {np.shape(frame_counts)} does not match the ring geometry's "
                              f"{self.sensor.shape}")
-        counts = np.asarray(frame_counts).reshape(-1)
-        cosines = self._cosines(aoa_unit)
-        near = np.flatnonzero(cosines > min(self._cos_outer_ascending[0], self._cos_window))  # in a ring or the window
-        cosines, counts = cosines[near], counts[near]
-        ring = self._ring_index(cosines)
-        sums = np.bincount(ring, weights=counts, minlength=self.n_rings + 1)[: self.n_rings]
-        pixels = np.bincount(ring, minlength=self.n_rings + 1)[: self.n_rings]
+        unit = np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit)
+        index, (x, y, z) = self._pixels_within_reach(unit, anchor)
+        cosines = cosines_to((x, y, z), unit)
+        near = cosines > min(self._cos_outer_ascending[0], self._cos_window)  # in a ring or the window
+        cosines = cosines[near]
+        counts = np.asarray(frame_counts).reshape(-1)[index[near]].astype(np.int64)
+        # nested discs [0, r_i): ring i is disc i less disc i - 1 (the rule of _ring_index)
+        discs = [cosines > c for c in self._cos_outer_ascending[::-1]]
+        disc_sums = np.array([np.sum(counts[d]) for d in discs], dtype=np.int64)
+        disc_pixels = np.array([np.count_nonzero(d) for d in discs], dtype=np.int64)
         window = cosines > self._cos_window
         saturated = full_scale is not None and bool(np.any(counts >= full_scale))
-        return FrameRingCounts(sums=np.rint(sums).astype(np.int64), pixels=pixels.astype(np.int64),
-                        window_sum=int(np.sum(counts[window], dtype=np.int64)),
-                        window_pixels=int(np.count_nonzero(window)), saturated=saturated)
+        return FrameRingCounts(sums=np.diff(disc_sums, prepend=0), pixels=np.diff(disc_pixels, prepend=0),
+                               window_sum=int(np.sum(counts[window])),
+                               window_pixels=int(np.count_nonzero(window)), saturated=saturated)
