@@ -9,11 +9,17 @@ is rendered), so latency = arrival of the /uv/window message here minus its fram
 counts rendering, publishing, the ring node and two DDS hops. The monitor does not subscribe
 to the frames itself (deserializing them in Python would delay its own /uv/window callbacks and
 inflate the latency it measures); the frames that arrived are counted in the bag. CPU from /proc/<pid>/stat over
-the run, as a fraction of one core. Writes bench/results/pipeline.json.
+the run, as a fraction of one core.
+
+With --baseline-rev REV the same run is made first with the aoa_rings node of revision REV (its
+tti_core, tti_ros and tti_estimator sources extracted with `git archive`, ahead on its
+PYTHONPATH), then with today's, and both are written with their ratios. Writes
+bench/results/pipeline.json.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import signal
 import subprocess
@@ -41,33 +47,69 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
-def spawn(package: str, exe: str, *params: str) -> subprocess.Popen:
+ROOT = Path(__file__).resolve().parents[1]
+#: The sources an aoa_rings node runs on: each folder holds the package of its name.
+NODE_SOURCES = ("src", "tti_ros", "tti_estimator")
+
+
+def spawn(package: str, exe: str, *params: str, env: dict | None = None) -> subprocess.Popen:
     path = os.path.join(get_package_prefix(package), "lib", package, exe)
     args = [path, "--ros-args"] + [a for p in params for a in ("-p", p)]
-    return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+
+
+def sources_of(rev: str, folder: Path) -> dict:
+    """The environment that runs a node on revision rev's Python sources, extracted into folder."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, *NODE_SOURCES], check=True, capture_output=True)
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    paths = [str(folder / name) for name in NODE_SOURCES] + [os.environ.get("PYTHONPATH", "")]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(paths))
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--baseline-rev", help="also run with the aoa_rings node of this git revision, first")
     opts = parser.parse_args()
-    n_frames = int(opts.seconds * 100)
-    bag = Path(tempfile.mkdtemp()) / "bag"
     rclpy.init()
     node = rclpy.create_node("bench_monitor")
+    results = {}
+    if opts.baseline_rev:
+        with tempfile.TemporaryDirectory() as folder:
+            results["baseline"] = dict(measure(node, opts.seconds, sources_of(opts.baseline_rev, Path(folder))),
+                                       rev=opts.baseline_rev)
+    results["ours"] = measure(node, opts.seconds, None)
+    if opts.baseline_rev:
+        base, ours = results["baseline"], results["ours"]
+        results["ratio_ours_to_baseline"] = {
+            "aoa_rings_cpu": ours["cpu_fraction_of_one_core"]["aoa_rings"] / base["cpu_fraction_of_one_core"]["aoa_rings"],
+            "latency_ms_median": ours["latency_ms_median"] / base["latency_ms_median"],
+            "latency_ms_p99": ours["latency_ms_p99"] / base["latency_ms_p99"]}
+    results["machine"] = machine()
+    node.destroy_node()
+    rclpy.shutdown()
+    write("pipeline", results)
+    print(json.dumps(results, indent=2))
+    return 0
+
+
+def measure(node, seconds: float, aoa_env: dict | None) -> dict:
+    """One run of `seconds` at 100 Hz; aoa_env: the aoa_rings process's environment (None: ours)."""
+    n_frames = int(seconds * 100)
+    bag = Path(tempfile.mkdtemp()) / "bag"
     latency_ms, windows = [], []
-    node.create_subscription(RingSums, "/uv/window", lambda m: (
+    monitor = node.create_subscription(RingSums, "/uv/window", lambda m: (
         latency_ms.append((time.time_ns() - stamp_to_ns(m.header.stamp)) * 1e-6), windows.append(m.last_frame_index)),
         1000)
     procs = {"record": spawn("tti_bringup", "record", f"output:={bag}", "topics:=[/uv/frame,/uv/rings,/uv/window]"),
-             "aoa_rings": spawn("tti_estimator", "aoa_rings")}
+             "aoa_rings": spawn("tti_estimator", "aoa_rings", env=aoa_env)}
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and (node.count_publishers("/uv/window") < 1 or node.count_subscribers("/uv/frame") < 2):
         rclpy.spin_once(node, timeout_sec=0.1)
     # a long, slow, bright engagement: a source in view for the whole run
     sim = spawn("tti_sensor_sim", "uv_imager", "intensity_mw_sr:=500.0", "velocity_mps:=20.0",
-                f"start_range_m:={20.0 * opts.seconds + 500.0}", "atmosphere:=1", "stop_range_m:=100.0",
-                f"duration_s:={opts.seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=2")
+                f"start_range_m:={20.0 * seconds + 500.0}", "atmosphere:=1", "stop_range_m:=100.0",
+                f"duration_s:={seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=2")
     procs["uv_imager"] = sim
     cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
     wall0 = time.monotonic()
@@ -89,21 +131,16 @@ def main() -> int:
     size = sum(f.stat().st_size for f in bag.iterdir())
     lat = np.array(latency_ms)
     results = {
-        "seconds": opts.seconds, "frames_published": n_frames, "frames_in_bag": bag_topics(bag)["/uv/frame"][1],
+        "seconds": seconds, "frames_published": n_frames, "frames_in_bag": bag_topics(bag)["/uv/frame"][1],
         "windows_received": len(windows), "dropped_frames": n_frames - len(set(windows)),
         "latency_ms_median": float(np.median(lat)), "latency_ms_p99": float(np.percentile(lat, 99)),
         "cpu_fraction_of_one_core": {name: c / wall for name, c in cpu.items()},
-        "bag_mb_per_s": size / 1e6 / opts.seconds,
+        "bag_mb_per_s": size / 1e6 / seconds,
         "qos": f"reliable, keep_last {qos.DEPTH['frames']} (frames), {qos.DEPTH['sums']} (sums); Fast DDS defaults "
                "(shared memory on one host)",
-        "machine": machine(),
     }
-    node.destroy_node()
-    rclpy.shutdown()
-    write("pipeline", results)
-    for key, value in results.items():
-        print(f"{key}: {value}")
-    return 0
+    node.destroy_subscription(monitor)
+    return results
 
 
 if __name__ == "__main__":

@@ -114,7 +114,7 @@ class AoaRingsNode(Node):
 
 
 def main(args=None) -> int:
-    return run(AoaRingsNode, args)
+    return run(AoaRingsNode, args, executor="events")  # 100 callbacks a second: the C++ executor
 
 
 if __name__ == "__main__":

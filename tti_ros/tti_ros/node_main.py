@@ -31,6 +31,7 @@ from typing import Callable, Sequence
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -40,18 +41,26 @@ from tti_ros.ros_args import ArgumentError, check_ros_args
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 #: After a stop, keep taking queued messages this long before the nodes are destroyed.
 SHUTDOWN_DRAIN_S = 0.3
+#: The executors a node's main can spin on. single_threaded is rclpy's Python executor;
+#: events is rclpy's C++ EventsExecutor (experimental in Jazzy), which takes a fraction of the
+#: Python executor's time per callback: aoa_rings, 100 frames a second, spins on it (measured
+#: beside a 100 Hz imager: 0.76 ms of CPU a frame outside the node's callback, against 1.6 ms
+#: on single_threaded; bench/bench_pipeline.py --baseline-rev times the node before and after).
+EXECUTORS = {"single_threaded": SingleThreadedExecutor, "events": EventsExecutor}
 #: A finished node's flush() (a publisher waiting for its subscribers' acknowledgements) waits at
 #: most this long: a subscriber that has died must not hold the exit.
 FLUSH_TIMEOUT_S = 10.0
 
 
-def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: float = 0.0) -> None:
+def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: float = 0.0,
+                        executor: str = "single_threaded") -> None:
     """Spin the nodes in one executor until stop is set, rclpy shuts down, or all finishing nodes
     have been finished for drain_s seconds (for messages still on their way; a node that is
     unfinished again, such as a monitor that sees new work, restarts the drain). A node whose
     `busy` is True (an estimator worker with windows to do) holds the drain back too. When the
-    nodes finish, each finishing node's `flush(timeout_s)`, if it has one, runs before the return."""
-    executor = SingleThreadedExecutor()
+    nodes finish, each finishing node's `flush(timeout_s)`, if it has one, runs before the return.
+    executor names one of EXECUTORS."""
+    executor = EXECUTORS[executor]()
     for node in nodes:
         executor.add_node(node)
     finishing = [n for n in nodes if hasattr(n, "finished")]
@@ -72,6 +81,7 @@ def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: f
     end = time.monotonic() + SHUTDOWN_DRAIN_S
     while rclpy.ok() and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.01)
+    executor.shutdown()  # releases the nodes before they are destroyed (the events executor holds them in C++)
 
 
 class StartCancelled(Exception):
@@ -126,8 +136,10 @@ def _init(args: list[str] | None) -> None:
     raise ParameterError(f"ROS arguments refused: {reason} (a parameter is -p name:=value)")
 
 
-def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None = None, drain_s: float = 0.0) -> int:
-    """Create the node(s) with make_nodes() and spin them until a stop; return the exit code."""
+def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None = None, drain_s: float = 0.0,
+        executor: str = "single_threaded") -> int:
+    """Create the node(s) with make_nodes() and spin them on the named executor (EXECUTORS) until
+    a stop; return the exit code."""
     _stop.clear()
     previous = {sig: signal.signal(sig, _on_stop_signal) for sig in STOP_SIGNALS}
     try:
@@ -140,7 +152,7 @@ def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None 
         _init(args)
         made = make_nodes()
         nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-        spin_until_finished(nodes, _stop, drain_s)
+        spin_until_finished(nodes, _stop, drain_s, executor)
     except ParameterError as err:
         print(f"[ERROR] {' '.join(str(err).split())}", file=sys.stderr)  # one line, whatever the reason holds
         code = 2
