@@ -11,9 +11,10 @@ to the frames itself (deserializing them in Python would delay its own /uv/windo
 inflate the latency it measures); the frames that arrived are counted in the bag. CPU from /proc/<pid>/stat over
 the run, as a fraction of one core.
 
-With --baseline-rev REV the same run is made first with the aoa_rings node of revision REV (its
-tti_core, tti_ros and tti_estimator sources extracted with `git archive`, ahead on its
-PYTHONPATH), then with today's, and both are written with their ratios. Writes
+With --baseline-rev REV the same run is made first with the imager, the aoa_rings node and the
+recorder of revision REV (its tti_core, tti_ros, tti_sensor_sim, tti_estimator and tti_bringup
+sources extracted with `git archive`, ahead on their PYTHONPATH), then with today's, and both
+are written with their ratios. Writes
 bench/results/pipeline.json.
 """
 from __future__ import annotations
@@ -48,8 +49,8 @@ def cpu_seconds(pid: int) -> float:
 
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The sources an aoa_rings node runs on: each folder holds the package of its name.
-NODE_SOURCES = ("src", "tti_ros", "tti_estimator")
+#: The sources the imager, aoa_rings and the recorder run on: each folder holds the package of its name.
+NODE_SOURCES = ("src", "tti_ros", "tti_sensor_sim", "tti_estimator", "tti_bringup")
 
 
 def spawn(package: str, exe: str, *params: str, env: dict | None = None) -> subprocess.Popen:
@@ -69,7 +70,7 @@ def sources_of(rev: str, folder: Path) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
-    parser.add_argument("--baseline-rev", help="also run with the aoa_rings node of this git revision, first")
+    parser.add_argument("--baseline-rev", help="also run with the nodes of this git revision, first")
     opts = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node("bench_monitor")
@@ -82,7 +83,8 @@ def main() -> int:
     if opts.baseline_rev:
         base, ours = results["baseline"], results["ours"]
         results["ratio_ours_to_baseline"] = {
-            "aoa_rings_cpu": ours["cpu_fraction_of_one_core"]["aoa_rings"] / base["cpu_fraction_of_one_core"]["aoa_rings"],
+            **{f"{name}_cpu": ours["cpu_fraction_of_one_core"][name] / base["cpu_fraction_of_one_core"][name]
+               for name in ("uv_imager", "aoa_rings", "record")},
             "latency_ms_median": ours["latency_ms_median"] / base["latency_ms_median"],
             "latency_ms_p99": ours["latency_ms_p99"] / base["latency_ms_p99"]}
     results["machine"] = machine()
@@ -93,23 +95,23 @@ def main() -> int:
     return 0
 
 
-def measure(node, seconds: float, aoa_env: dict | None) -> dict:
-    """One run of `seconds` at 100 Hz; aoa_env: the aoa_rings process's environment (None: ours)."""
+def measure(node, seconds: float, env: dict | None) -> dict:
+    """One run of `seconds` at 100 Hz; env: the nodes' environment (None: ours)."""
     n_frames = int(seconds * 100)
     bag = Path(tempfile.mkdtemp()) / "bag"
     latency_ms, windows = [], []
     monitor = node.create_subscription(RingSums, "/uv/window", lambda m: (
         latency_ms.append((time.time_ns() - stamp_to_ns(m.header.stamp)) * 1e-6), windows.append(m.last_frame_index)),
         1000)
-    procs = {"record": spawn("tti_bringup", "record", f"output:={bag}", "topics:=[/uv/frame,/uv/rings,/uv/window]"),
-             "aoa_rings": spawn("tti_estimator", "aoa_rings", env=aoa_env)}
+    procs = {"record": spawn("tti_bringup", "record", f"output:={bag}", "topics:=[/uv/frame,/uv/rings,/uv/window]", env=env),
+             "aoa_rings": spawn("tti_estimator", "aoa_rings", env=env)}
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and (node.count_publishers("/uv/window") < 1 or node.count_subscribers("/uv/frame") < 2):
         rclpy.spin_once(node, timeout_sec=0.1)
     # a long, slow, bright engagement: a source in view for the whole run
     sim = spawn("tti_sensor_sim", "uv_imager", "intensity_mw_sr:=500.0", "velocity_mps:=20.0",
                 f"start_range_m:={20.0 * seconds + 500.0}", "atmosphere:=1", "stop_range_m:=100.0",
-                f"duration_s:={seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=2")
+                f"duration_s:={seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=2", env=env)
     procs["uv_imager"] = sim
     cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
     wall0 = time.monotonic()

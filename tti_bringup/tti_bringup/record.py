@@ -143,7 +143,7 @@ class Recorder(Node):
 
 
 def main(args=None) -> int:
-    return run(Recorder, args)
+    return run(Recorder, args, executor="events")  # a frame, a window and more every 10 ms: the C++ executor
 
 
 if __name__ == "__main__":

@@ -43,9 +43,10 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 SHUTDOWN_DRAIN_S = 0.3
 #: The executors a node's main can spin on. single_threaded is rclpy's Python executor;
 #: events is rclpy's C++ EventsExecutor (experimental in Jazzy), which takes a fraction of the
-#: Python executor's time per callback: aoa_rings, 100 frames a second, spins on it (measured
-#: beside a 100 Hz imager: 0.76 ms of CPU a frame outside the node's callback, against 1.6 ms
-#: on single_threaded; bench/bench_pipeline.py --baseline-rev times the node before and after).
+#: Python executor's time per callback: aoa_rings and the recorder, 100 frames a second, spin on
+#: it (measured beside a 100 Hz imager: aoa_rings spent 0.76 ms of CPU a frame outside its
+#: callback, against 1.6 ms on single_threaded; bench/bench_pipeline.py --baseline-rev times the
+#: nodes before and after).
 EXECUTORS = {"single_threaded": SingleThreadedExecutor, "events": EventsExecutor}
 #: A finished node's flush() (a publisher waiting for its subscribers' acknowledgements) waits at
 #: most this long: a subscriber that has died must not hold the exit.
