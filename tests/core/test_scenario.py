@@ -49,3 +49,19 @@ def test_the_atmosphere_is_labelled_by_preset_or_by_its_values():
     assert Scenario(atmosphere=5).atmosphere_label == "preset 5"
     explicit = Scenario(atmosphere=0, ozone_ppb=25.0, visibility_km=12.0, arena="rural")
     assert explicit.atmosphere_label == "ozone 25 ppb, visibility 12 km, rural"
+
+
+def test_a_start_whose_first_frame_leaves_the_table_is_refused_not_crashed():
+    """Frame 0 integrates from one frame period before its end: a start at the table's very reach
+    would render ranges beyond it (it raised from deep in the renderer); the simulation refuses it
+    and says which start it accepts, and renders frame 0 from that start."""
+    from tti_core.physics.scattering_tables import table_for
+    from tti_core.physics.simulation import Simulation
+
+    base = {"velocity_mps": 20.0, "atmosphere": 1, "n_pixels": 16, "stop_range_m": 9000.0}
+    reach_m = table_for(Scenario(**base, start_range_m=9500.0).make_atmosphere()).max_range_m
+    with pytest.raises(ValueError, match="beyond this atmosphere's scattering table: accepted start_range_m <= "):
+        Simulation(Scenario(**base, start_range_m=reach_m))
+    accepted = reach_m - 20.0 * Scenario().frame_period_s
+    frame = Simulation(Scenario(**base, start_range_m=accepted)).frame(0)
+    assert frame.counts.shape == (6, 16, 16)
