@@ -9,13 +9,18 @@ is rendered), so latency = arrival of the /uv/window message here minus its fram
 counts rendering, publishing, the ring node and two DDS hops. The monitor does not subscribe
 to the frames itself (deserializing them in Python would delay its own /uv/window callbacks and
 inflate the latency it measures); the frames that arrived are counted in the bag. CPU from /proc/<pid>/stat over
-the run, as a fraction of one core.
+the run, as a fraction of one core. With --estimators, the estimator nodes run too, each with its
+defaults (param_match, curve_fit, fusion and the tracker on fusion), and the latency from the
+frame stamp to each estimate topic's arrival (an estimate is stamped with its window's last
+frame) is measured per topic: their compute time included. Resident set of each process, sampled every second: at the
+end of the warm-up (10 % of the run, at least 5 s, as tests/ros/test_soak.py) and at the end.
 
 With --baseline-rev REV the same run is made first with the imager, the aoa_rings node and the
 recorder of revision REV (its tti_core, tti_ros, tti_sensor_sim, tti_estimator and tti_bringup
 sources extracted with `git archive`, ahead on their PYTHONPATH), then with today's, and both
 are written with their ratios. Writes
-bench/results/pipeline.json.
+bench/results/pipeline.json
+(--name: another name; the 10-minute run is pipeline_600s).
 """
 from __future__ import annotations
 
@@ -35,7 +40,7 @@ from ament_index_python.packages import get_package_prefix
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_results import machine, write  # noqa: E402
-from tti_msgs.msg import RingSums  # noqa: E402
+from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
 from tti_ros import qos  # noqa: E402
 from tti_ros.bagio import bag_topics  # noqa: E402
 from tti_ros.conversions import stamp_to_ns  # noqa: E402
@@ -59,6 +64,24 @@ def spawn(package: str, exe: str, *params: str, env: dict | None = None) -> subp
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
 
 
+#: --estimators: estimate topic family -> (package, executable, parameters), each node's defaults.
+ESTIMATOR_NODES = {"param_match": ("tti_estimator", "param_match", ()), "curve_fit": ("tti_estimator", "curve_fit", ()),
+                   "fusion": ("tti_estimator", "fusion", ()), "track": ("tti_estimator", "tracker", ())}
+#: Longest wait for the estimator nodes' publishers (param_match builds its canonical set first).
+ESTIMATOR_START_S = 300.0
+
+
+def rss_mb(pid: int) -> float:
+    """Resident set of a process [MB], from /proc/<pid>/status (nan once it is gone)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return float("nan")
+
+
 def sources_of(rev: str, folder: Path) -> dict:
     """The environment that runs a node on revision rev's Python sources, extracted into folder."""
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, *NODE_SOURCES], check=True, capture_output=True)
@@ -70,6 +93,8 @@ def sources_of(rev: str, folder: Path) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--name", default="pipeline", help="results file: bench/results/NAME.json")
+    parser.add_argument("--estimators", action="store_true", help="run the estimator nodes too and time their outputs")
     parser.add_argument("--baseline-rev", help="also run with the nodes of this git revision, first")
     opts = parser.parse_args()
     rclpy.init()
@@ -77,9 +102,9 @@ def main() -> int:
     results = {}
     if opts.baseline_rev:
         with tempfile.TemporaryDirectory() as folder:
-            results["baseline"] = dict(measure(node, opts.seconds, sources_of(opts.baseline_rev, Path(folder))),
-                                       rev=opts.baseline_rev)
-    results["ours"] = measure(node, opts.seconds, None)
+            results["baseline"] = dict(measure(node, opts.seconds, sources_of(opts.baseline_rev, Path(folder)),
+                                               opts.estimators), rev=opts.baseline_rev)
+    results["ours"] = measure(node, opts.seconds, None, opts.estimators)
     if opts.baseline_rev:
         base, ours = results["baseline"], results["ours"]
         results["ratio_ours_to_baseline"] = {
@@ -90,13 +115,14 @@ def main() -> int:
     results["machine"] = machine()
     node.destroy_node()
     rclpy.shutdown()
-    write("pipeline", results)
+    write(opts.name, results)
     print(json.dumps(results, indent=2))
     return 0
 
 
-def measure(node, seconds: float, env: dict | None) -> dict:
-    """One run of `seconds` at 100 Hz; env: the nodes' environment (None: ours)."""
+def measure(node, seconds: float, env: dict | None, estimators: bool = False) -> dict:
+    """One run of `seconds` at 100 Hz; env: the nodes' environment (None: ours); estimators: with
+    the estimator nodes (ESTIMATOR_NODES), their latencies measured."""
     n_frames = int(seconds * 100)
     bag = Path(tempfile.mkdtemp()) / "bag"
     latency_ms, windows = [], []
@@ -105,20 +131,35 @@ def measure(node, seconds: float, env: dict | None) -> dict:
         1000)
     procs = {"record": spawn("tti_bringup", "record", f"output:={bag}", "topics:=[/uv/frame,/uv/rings,/uv/window]", env=env),
              "aoa_rings": spawn("tti_estimator", "aoa_rings", env=env)}
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and (node.count_publishers("/uv/window") < 1 or node.count_subscribers("/uv/frame") < 2):
+    estimate_ms = {family: [] for family in (ESTIMATOR_NODES if estimators else {})}
+    subs = [monitor] + [node.create_subscription(TtiEstimate, f"/tti/{family}/estimate", lambda m, f=family: (
+        estimate_ms[f].append((time.time_ns() - stamp_to_ns(m.header.stamp)) * 1e-6)), 1000) for family in estimate_ms]
+    for family in estimate_ms:
+        package, exe, params = ESTIMATOR_NODES[family]
+        procs[exe] = spawn(package, exe, *params, env=env)
+    deadline = time.monotonic() + (ESTIMATOR_START_S if estimators else 30)
+    while time.monotonic() < deadline and (node.count_publishers("/uv/window") < 1 or node.count_subscribers("/uv/frame") < 2
+                                           or any(node.count_publishers(f"/tti/{f}/estimate") < 1 for f in estimate_ms)):
         rclpy.spin_once(node, timeout_sec=0.1)
     # a long, slow, bright engagement: a source in view for the whole run
-    sim = spawn("tti_sensor_sim", "uv_imager", "intensity_mw_sr:=500.0", "velocity_mps:=20.0",
-                f"start_range_m:={20.0 * seconds + 500.0}", "atmosphere:=1", "stop_range_m:=100.0",
+    velocity_mps = min(20.0, 9000.0 / seconds)  # the start within the tables' 10 km
+    sim = spawn("tti_sensor_sim", "uv_imager", "intensity_mw_sr:=500.0", f"velocity_mps:={velocity_mps}",
+                f"start_range_m:={velocity_mps * seconds + 500.0}", "atmosphere:=1", "stop_range_m:=100.0",
                 f"duration_s:={seconds - 0.01}", "stamp_from_clock:=true", "wait_for_subscribers:=2", env=env)
     procs["uv_imager"] = sim
     cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
     wall0 = time.monotonic()
+    warm_up_s, next_sample = max(5.0, 0.1 * seconds), wall0
+    rss = {name: {} for name in procs}  # name: {"warm": MB, "end": MB}
     while True:  # wait4 keeps the simulator's CPU time, which /proc loses when it exits
         pid, _status, usage = os.wait4(sim.pid, os.WNOHANG)
         if pid:
             break
+        if time.monotonic() >= next_sample:
+            key = "warm" if time.monotonic() - wall0 <= warm_up_s else "end"
+            for name, proc in procs.items():
+                rss[name][key] = rss_mb(proc.pid)
+            next_sample += 1.0
         rclpy.spin_once(node, timeout_sec=0.05)
     wall = time.monotonic() - wall0
     sim_cpu = usage.ru_utime + usage.ru_stime - cpu0.pop("uv_imager")
@@ -127,9 +168,10 @@ def measure(node, seconds: float, env: dict | None) -> dict:
         rclpy.spin_once(node, timeout_sec=0.05)
     cpu = {name: cpu_seconds(procs[name].pid) - cpu0[name] for name in cpu0}
     cpu["uv_imager"] = sim_cpu
-    for name in ("aoa_rings", "record"):
-        procs[name].send_signal(signal.SIGINT)
-        procs[name].wait(timeout=30)
+    for name in procs:
+        if name != "uv_imager":
+            procs[name].send_signal(signal.SIGINT)
+            procs[name].wait(timeout=30)
     size = sum(f.stat().st_size for f in bag.iterdir())
     lat = np.array(latency_ms)
     results = {
@@ -138,10 +180,16 @@ def measure(node, seconds: float, env: dict | None) -> dict:
         "latency_ms_median": float(np.median(lat)), "latency_ms_p99": float(np.percentile(lat, 99)),
         "cpu_fraction_of_one_core": {name: c / wall for name, c in cpu.items()},
         "bag_mb_per_s": size / 1e6 / seconds,
+        "rss_mb": {name: {"after_warm_up": round(r["warm"], 1), "end": round(r["end"], 1),
+                          "growth_pct": round(100 * (r["end"] / r["warm"] - 1), 1)} for name, r in rss.items()},
         "qos": f"reliable, keep_last {qos.DEPTH['frames']} (frames), {qos.DEPTH['sums']} (sums); Fast DDS defaults "
                "(shared memory on one host)",
     }
-    node.destroy_subscription(monitor)
+    results["estimate_latency_ms"] = {f"/tti/{family}/estimate": {
+        "estimates": len(ms), "median": float(np.median(ms)) if ms else None,
+        "p99": float(np.percentile(ms, 99)) if ms else None} for family, ms in estimate_ms.items()}
+    for sub in subs:
+        node.destroy_subscription(sub)
     return results
 
 

@@ -46,7 +46,9 @@ SHUTDOWN_DRAIN_S = 0.3
 #: Python executor's time per callback: aoa_rings and the recorder, 100 frames a second, spin on
 #: it (measured beside a 100 Hz imager: aoa_rings spent 0.76 ms of CPU a frame outside its
 #: callback, against 1.6 ms on single_threaded; bench/bench_pipeline.py --baseline-rev times the
-#: nodes before and after).
+#: nodes before and after). Jazzy's EventsExecutor takes no guard conditions ("Guard conditions
+#: not supported"), which the estimator workers hand their results back with: those nodes, and
+#: the pipeline that holds them, stay on single_threaded.
 EXECUTORS = {"single_threaded": SingleThreadedExecutor, "events": EventsExecutor}
 #: A finished node's flush() (a publisher waiting for its subscribers' acknowledgements) waits at
 #: most this long: a subscriber that has died must not hold the exit.
