@@ -35,12 +35,13 @@ class Simulation:
         self.start_time_s = scenario.start_time_s if start_time_s is None else float(start_time_s)
         self.atmosphere = scenario.make_atmosphere()
         # frame 0 integrates from one frame period before its end, where the range is the start range
-        reach_m = table_for(self.atmosphere).max_range_m - scenario.velocity_mps * scenario.frame_period_s
-        if scenario.start_range_m_effective > reach_m:
+        table_m = table_for(self.atmosphere).max_range_m
+        travel_m = scenario.velocity_mps * scenario.frame_period_s
+        if scenario.start_range_m_effective > table_m - travel_m:
             raise ValueError(f"start range {scenario.start_range_m_effective:g} m is beyond this atmosphere's "
-                             f"scattering table: accepted start_range_m <= {reach_m:g} m (the table's reach less "
-                             "the first frame's travel; lower start_range_m, start_tti_s or velocity_mps, or raise "
-                             "visibility_km)")
+                             f"scattering table: accepted start_range_m <= {table_m - travel_m:g} m (the table's "
+                             f"{table_m:g} m less the first frame's travel, {travel_m:g} m; lower start_range_m, "
+                             "start_tti_s or velocity_mps, or raise visibility_km)")
         self.atmosphere_index = preset_number(self.atmosphere) or 0
         self.imager = Imager(n_pixels=scenario.n_pixels, frame_period_s=scenario.frame_period_s,
                              psf_sigma_px=scenario.psf_sigma_px, dark_cps=scenario.dark_counts_per_pixel_s,
