@@ -29,7 +29,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 SIZES = (64, 128, 256)
 N_FRAMES = 400
 WARM_UP = 20
@@ -83,11 +83,11 @@ def time_integrator() -> dict:
 
 def baseline(rev: str) -> dict:
     """time_integrator() run on the tti_core of git revision rev, in a child process."""
+    from bench_results import sources_at
+
     with tempfile.TemporaryDirectory() as folder:
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "src"], check=True, capture_output=True)
-        subprocess.run(["tar", "-x", "-C", folder], input=archive.stdout, check=True)
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(folder) / "src"), os.environ.get("PYTHONPATH", "")]))
-        child = subprocess.run([sys.executable, __file__, "--child"], env=env, check=True, capture_output=True, text=True)
+        child = subprocess.run([sys.executable, __file__, "--child"], env=sources_at(rev, Path(folder), ("src",)),
+                               check=True, capture_output=True, text=True)
     return json.loads(child.stdout)
 
 
@@ -100,7 +100,6 @@ def main() -> int:
     if opts.child:
         print(json.dumps(time_integrator()))
         return 0
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_results import machine, write
 
     base = baseline(opts.baseline_rev)

@@ -39,7 +39,7 @@ import rclpy
 from ament_index_python.packages import get_package_prefix
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_results import machine, write  # noqa: E402
+from bench_results import machine, sources_at, write  # noqa: E402
 from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
 from tti_ros import qos  # noqa: E402
 from tti_ros.bagio import bag_topics  # noqa: E402
@@ -53,7 +53,6 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
-ROOT = Path(__file__).resolve().parents[1]
 #: The sources the imager, aoa_rings and the recorder run on: each folder holds the package of its name.
 NODE_SOURCES = ("src", "tti_ros", "tti_sensor_sim", "tti_estimator", "tti_bringup")
 
@@ -82,14 +81,6 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def sources_of(rev: str, folder: Path) -> dict:
-    """The environment that runs a node on revision rev's Python sources, extracted into folder."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, *NODE_SOURCES], check=True, capture_output=True)
-    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
-    paths = [str(folder / name) for name in NODE_SOURCES] + [os.environ.get("PYTHONPATH", "")]
-    return dict(os.environ, PYTHONPATH=os.pathsep.join(paths))
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
@@ -102,7 +93,7 @@ def main() -> int:
     results = {}
     if opts.baseline_rev:
         with tempfile.TemporaryDirectory() as folder:
-            results["baseline"] = dict(measure(node, opts.seconds, sources_of(opts.baseline_rev, Path(folder)),
+            results["baseline"] = dict(measure(node, opts.seconds, sources_at(opts.baseline_rev, Path(folder), NODE_SOURCES),
                                                opts.estimators), rev=opts.baseline_rev)
     results["ours"] = measure(node, opts.seconds, None, opts.estimators)
     if opts.baseline_rev:

@@ -2,11 +2,13 @@
 import json
 import os
 import platform
+import subprocess
 from pathlib import Path
 
 import numpy as np
 
 RESULTS = Path(__file__).resolve().parent / "results"
+ROOT = RESULTS.parents[1]
 
 
 def machine() -> dict:
@@ -23,3 +25,12 @@ def write(name: str, result: dict) -> Path:
     out = RESULTS / f"{name}.json"
     out.write_text(json.dumps(result, indent=2) + "\n")
     return out
+
+
+def sources_at(rev: str, folder: Path, names: tuple[str, ...]) -> dict:
+    """The environment that runs Python on revision rev's source folders `names` (each holding the
+    package of its name: src holds tti_core), extracted into folder with `git archive`."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, *names], check=True, capture_output=True)
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    paths = [str(Path(folder) / name) for name in names] + [os.environ.get("PYTHONPATH", "")]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(paths))

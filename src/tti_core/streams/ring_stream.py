@@ -60,11 +60,11 @@ class RingIntegrator:
 
     def _aoa(self, frame_index: int, counts: np.ndarray) -> AoaEstimate:
         """AOA on the sum of the last aoa_frames consecutive frames (this one included)."""
+        if self.aoa_frames == 1:
+            return estimate_aoa(counts)
         if self._last_index is None or frame_index != self._last_index + 1 or self._sum is None:
             self._recent.clear()
             self._sum = np.zeros(counts.shape, dtype=np.int32)  # 1000 frames of 16-bit counts fit
-        if self.aoa_frames == 1:
-            return estimate_aoa(counts)
         frame = np.array(counts, copy=True)  # the caller may reuse its buffer
         self._recent.append(frame)
         self._sum += frame

@@ -11,7 +11,6 @@ result is the same as testing every pixel: a skipped pixel is provably out of re
 """
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -34,8 +33,8 @@ DETECTION_SIGMAS = 5.0
 TILE_PIXELS = 8
 #: Slack on a tile's reach [rad]: far above the rounding of the cosines, far below a pixel.
 TILE_SLACK_RAD = 1e-9
-#: RingGeometry keeps the pixels within reach of this many recent anchor pixels (the AOA's peak
-#: pixel: a source stays on the same few pixels for many frames) [design].
+#: The pixels within reach of this many recent anchor pixels are kept (the AOA's peak pixel: a
+#: source stays on the same few pixels for many frames) [design].
 ANCHOR_CACHE = 16
 #: An anchor's pixels serve every AOA this close to its centre [centre pixel pitches]: beyond the
 #: centroid's CENTROID_RADIUS_PITCHES, so an AOA always falls within reach of its own peak pixel.
@@ -130,6 +129,15 @@ def _neighbourhood(sensor: SensorArray, peak: int) -> tuple[np.ndarray, np.ndarr
     return local[(cosines <= inner) & (cosines > outer)], near, units[near]
 
 
+@lru_cache(maxsize=ANCHOR_CACHE)
+def _pixels_near(sensor: SensorArray, anchor: int, reach_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """(flat indices, (3, n) unit vectors) of the pixels within reach_rad of an anchor pixel."""
+    units = sensor.flat_unit_vectors
+    index = pixel_tiles(sensor).within(units[anchor], reach_rad)
+    index = index[units[index] @ units[anchor] >= np.cos(min(reach_rad + TILE_SLACK_RAD, np.pi))]
+    return index, np.ascontiguousarray(units[index].T)
+
+
 def _median(values: np.ndarray) -> float:
     """np.median of a 1-D float array, the same bits, in two numpy calls instead of a dozen (it runs
     once a frame, where each numpy call costs more than the arithmetic)."""
@@ -192,7 +200,6 @@ class RingGeometry:
         self._cos_window = np.cos(np.radians(self.window_radius_deg))
         self._reach_rad = np.radians(max(self.radii_deg[-1], self.window_radius_deg))
         self._anchor_margin_rad = ANCHOR_MARGIN_PITCHES * sensor.pitch_rad
-        self._anchors: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()
 
     @property
     def n_rings(self) -> int:
@@ -224,15 +231,7 @@ class RingGeometry:
             tiles = pixel_tiles(self.sensor)
             at = tiles.positions_within(unit, self._reach_rad)
             return tiles.order[at], np.stack((tiles.x[at], tiles.y[at], tiles.z[at]))
-        if anchor not in self._anchors:
-            reach = self._reach_rad + self._anchor_margin_rad
-            index = pixel_tiles(self.sensor).within(units[anchor], reach)
-            index = index[units[index] @ units[anchor] >= np.cos(min(reach + TILE_SLACK_RAD, np.pi))]
-            self._anchors[anchor] = index, np.ascontiguousarray(units[index].T)
-            if len(self._anchors) > ANCHOR_CACHE:
-                self._anchors.popitem(last=False)
-        self._anchors.move_to_end(anchor)
-        return self._anchors[anchor]
+        return _pixels_near(self.sensor, anchor, self._reach_rad + self._anchor_margin_rad)
 
     def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None,
                   anchor: int | None = None) -> FrameRingCounts:
