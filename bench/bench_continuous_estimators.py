@@ -1,6 +1,6 @@
 """The real-time continuous-atmosphere estimators against the 27-preset ones, on the same windows.
 
-Usage: python bench/bench_continuous_estimators.py [--cases N] [--draws M]
+Usage: python bench/bench_continuous_estimators.py [--cases N] [--draws M] [--baseline-rev REV [--rounds K]]
 
 Windows: the first N cases of the world set (evaluation/cases.py: atmosphere, geometry and
 intensity drawn over the prior box; at boresight) with M fast-path draws each from the exact
@@ -10,7 +10,13 @@ joint/continuous and joint/poisson (both streams), after a warm-up (models and l
 on one core with one BLAS thread. Per estimator: CPU time per window (median, p90, p99, max),
 90 % interval coverage with its binomial 95 % interval, mean squared z, the share of estimates
 MISFIT and of the continuous estimators' windows that took the coarse lattice's quadrature (no
-fits: iterations 0). Writes bench/results/continuous_estimators.json and prints it.
+fits: iterations 0). curve_fit/continuous (the same marginalizer on the window stream) is timed too.
+
+With --baseline-rev, the continuous estimators of that git revision (its src/ extracted with git
+archive) and of this tree run on the same windows in child processes, alternately, K rounds each;
+a window's time is its least over the rounds (a shared machine's noise only adds), and the
+estimates of both are compared against the baseline's own standard error.
+Writes bench/results/continuous_estimators.json and prints it.
 """
 import os
 
@@ -19,6 +25,9 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -27,6 +36,7 @@ from bench_joint_tracker import machine, percentiles  # noqa: E402
 from scipy.stats import beta  # noqa: E402
 
 from tti_core.estimate import Status  # noqa: E402
+from tti_core.estimators.curve_fit.continuous import fit_continuous  # noqa: E402
 from tti_core.estimators.joint.continuous import estimate_joint_continuous  # noqa: E402
 from tti_core.estimators.joint.model import default_model  # noqa: E402
 from tti_core.estimators.joint.poisson import estimate_joint  # noqa: E402
@@ -58,16 +68,74 @@ def coverage(hits: int, n: int) -> dict:
     return {"covered": hits, "of": n, "share": hits / n, "ci95": [float(low), float(high)]}
 
 
+def continuous_estimators(model) -> dict:
+    """The real-time continuous estimators, each a function of a window's (rings, window frames)."""
+    return {
+        "param_match/continuous": lambda rings, window: estimate_continuous(rings, model),
+        "joint/continuous": lambda rings, window: estimate_joint_continuous(rings, window, model),
+        "curve_fit/continuous": lambda rings, window: fit_continuous(window, 0.01 * np.arange(1, window.size + 1),
+                                                                     model=model),
+    }
+
+
+def run_child(cases: int, draws: int) -> dict:
+    """Per continuous estimator: CPU ms, TTI, standard error and status of every window, in order."""
+    runs = continuous_estimators(continuous_stream_model())
+    windows = list(world_windows(cases, draws))
+    out = {}
+    for name, run in runs.items():
+        run(*windows[0][1:])  # warm-up: the lattice of its mode
+        rows = []
+        for _, rings, window in windows:
+            start = time.process_time()
+            e = run(rings, window)
+            rows.append([1e3 * (time.process_time() - start), e.tti_s, e.standard_error_s, int(e.status)])
+        out[name] = rows
+    return out
+
+
+def against_baseline(rev: str, cases: int, draws: int, rounds: int) -> dict:
+    """This tree's continuous estimators against revision rev's on the same windows (module docstring)."""
+    from bench_results import sources_at
+
+    command = [sys.executable, __file__, "--child", "--cases", str(cases), "--draws", str(draws)]
+    runs = {"baseline": [], "ours": []}
+    with tempfile.TemporaryDirectory() as folder:
+        env = {"baseline": sources_at(rev, Path(folder), ("src",)), "ours": dict(os.environ)}
+        for _ in range(rounds):
+            for side in runs:
+                child = subprocess.run(command, env=env[side], check=True, capture_output=True, text=True)
+                runs[side].append(json.loads(child.stdout))
+    out = {"baseline_rev": rev, "rounds": rounds}
+    for name in runs["ours"][0]:
+        base, ours = (np.array([r[name] for r in runs[side]], dtype=float) for side in ("baseline", "ours"))
+        base_ms, ours_ms = base[:, :, 0].min(axis=0), ours[:, :, 0].min(axis=0)
+        sd = base[0, :, 2]
+        both = np.isfinite(sd) & (sd > 0) & np.isfinite(ours[0, :, 1]) & np.isfinite(base[0, :, 1])
+        out[name] = {"baseline_ms": percentiles(base_ms), "ours_ms": percentiles(ours_ms),
+                     "median_ratio": float(np.median(ours_ms) / np.median(base_ms)),
+                     "total_cpu_ratio": float(ours_ms.sum() / base_ms.sum()),
+                     "status_differences": int(np.sum(base[0, :, 3] != ours[0, :, 3])),
+                     "max_tti_difference_over_sd": float(np.max(np.abs(ours[0, both, 1] - base[0, both, 1]) / sd[both],
+                                                                 initial=0.0))}
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=100)
     parser.add_argument("--draws", type=int, default=2)
+    parser.add_argument("--baseline-rev", help="git revision whose continuous estimators are timed beside these")
+    parser.add_argument("--rounds", type=int, default=2, help="alternating runs of each side (--baseline-rev)")
+    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(run_child(args.cases, args.draws)))
+        return 0
     model, presets, cset = continuous_stream_model(), default_model(), load_canonical_set()
     estimators = {
-        "param_match/continuous": lambda rings, window: estimate_continuous(rings, model),
+        **continuous_estimators(model),
         "param_match/poisson": lambda rings, window: estimate_poisson(rings, cset),
-        "joint/continuous": lambda rings, window: estimate_joint_continuous(rings, window, model),
         "joint/poisson": lambda rings, window: estimate_joint(rings, window, presets),
     }
     windows = list(world_windows(args.cases, args.draws))
@@ -89,6 +157,8 @@ def main(argv=None) -> int:
         result[name] = {"ms": percentiles(ms), "coverage_90": coverage(hits, len(windows)),
                         "mean_z2": float(np.mean(z2)), "misfit": misfit,
                         **({"coarse_path": coarse} if "continuous" in name else {})}
+    if args.baseline_rev:
+        result["against_baseline"] = against_baseline(args.baseline_rev, args.cases, args.draws, args.rounds)
     OUT.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))
     return 0

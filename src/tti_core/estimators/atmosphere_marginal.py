@@ -139,6 +139,10 @@ class CoarseLattice:
         self.log_prior = self.theta[:, 0] + 2.0 * self.theta[:, 1] + np.log(
             np.repeat([trapezoid_o[i] * trapezoid_s[j] for _, i, j in grid], n))
         self.x_index = np.rint((self.theta[:, 0] - LOG_BOUNDS[0, 0]) / COARSE_STEPS[0]).astype(np.int64)
+        # the seeds' groups (arena and ozone third) and each arena's points by ln T, found once
+        group = self.arena * 3 + np.minimum((3 * self.ozone_level) // len(COARSE_OZONE_PPB), 2)
+        self._groups = [np.flatnonzero(group == g) for g in np.unique(group)]
+        self._profiles = [_ProfileIndex(self.theta[:, 0], np.flatnonzero(self.arena == a)) for a in range(len(ARENAS))]
 
     def quadrature(self, score: np.ndarray) -> tuple[np.ndarray, np.ndarray, int] | None:
         """(ln T knots, CDF, best point) of the lattice's posterior where it resolves it (a broad
@@ -171,23 +175,31 @@ class CoarseLattice:
         """(arena, theta) of the best point of each arena and ozone third of the prior. No seed is
         cut by its score: on a bright window the lattice is far coarser than the posterior, and its
         scores rank the arenas by how near a node lies."""
-        third = np.minimum((3 * self.ozone_level) // len(COARSE_OZONE_PPB), 2)
-        group = self.arena * 3 + third
-        order = np.lexsort((-score, group))  # by group, best first
-        best = order[np.r_[True, group[order][1:] != group[order][:-1]]]
+        best = np.array([members[np.argmax(score[members])] for members in self._groups])
         return self.arena[best], self.theta[best]
 
     def profile(self, score: np.ndarray, arena: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """An arena's coarse ln T profile: the lattice's ln T values, the best score at each, and
         the point (theta) that has it."""
-        mine = np.flatnonzero(self.arena == arena)
-        x = self.theta[mine, 0]
-        values, inverse = np.unique(np.round(x, 9), return_inverse=True)
-        best = np.full(values.size, -np.inf)
-        np.maximum.at(best, inverse, score[mine])
-        at = np.empty(values.size, np.int64)
-        at[inverse[score[mine] == best[inverse]]] = mine[score[mine] == best[inverse]]
-        return values, best, self.theta[at]
+        index = self._profiles[arena]
+        ordered = score[index.members]
+        best = np.maximum.reduceat(ordered, index.starts)
+        # of the points that have the best score at a ln T, the last (as the lattice orders them)
+        last = np.maximum.reduceat(np.where(ordered == np.repeat(best, index.counts), np.arange(ordered.size), -1),
+                                   index.starts)
+        return index.values, best, self.theta[index.members[last]]
+
+
+class _ProfileIndex:
+    """An arena's lattice points grouped by ln T: members (the points, ln T ascending, the lattice's
+    order within a value), the distinct ln T values, and where each value's run starts and its length."""
+
+    def __init__(self, log_tti: np.ndarray, members: np.ndarray):
+        values, inverse = np.unique(np.round(log_tti[members], 9), return_inverse=True)
+        order = np.argsort(inverse, kind="stable")
+        self.members, self.values = members[order], values
+        self.counts = np.bincount(inverse, minlength=values.size)
+        self.starts = np.concatenate([[0], np.cumsum(self.counts)[:-1]])
 
 
 EDGES_S = BIN_S * np.arange(N_BINS, -1, -1, dtype=float)

@@ -128,9 +128,11 @@ class ContinuousStreamModel:
         d_t = CubicSpline(self.t_nodes, log_g, axis=1).derivative()(self.t_nodes)
         d_s = CubicSpline(self.s_nodes, log_g, axis=2).derivative()(self.s_nodes)
         d_ts = CubicSpline(self.s_nodes, d_t, axis=2).derivative()(self.s_nodes)
-        # (arena, t node, s node, quantity: f, h_t f_t, h_s f_s, h_t h_s f_ts, u node, annulus)
+        # (arena, t node, s node, u node, quantity: f, h_t f_t, h_s f_s, h_t h_s f_ts, annulus): a
+        # corner's run of u nodes is one contiguous block, which _log_g gathers with one take
         self.nodes = np.ascontiguousarray(np.stack([log_g, self.h_t * d_t, self.h_s * d_s,
-                                                    self.h_t * self.h_s * d_ts], axis=3))
+                                                    self.h_t * self.h_s * d_ts], axis=4))
+        self._node_rows = self.nodes.reshape(-1, 16)
         gauss_x, gauss_w = np.polynomial.legendre.leggauss(GAUSS_NODES)
         self._gauss = (0.5 * (gauss_x + 1.0), 0.5 * gauss_w)
 
@@ -159,23 +161,22 @@ class ContinuousStreamModel:
         g = np.exp(f).reshape(u_gauss.shape + (4,))  # (points, bins, gauss, annulus)
         v = np.exp(y)
         weight = (width[..., None] * gauss_w)[..., None, :] / v[:, None, None, None]  # (points, bins, 1, gauss)
-        h = (weight @ g)[..., 0, :]
         if not jacobian:
-            return BinMeans(h)
+            return BinMeans((weight @ g)[..., 0, :])
         # d u_gauss / d ln T: the limits' d u = T / (T + edge) d ln T, moved to each Gauss point
         du_far, du_near = (tti[:, None] / later)[:, :-1], (tti[:, None] / later)[:, 1:]
         du_x = du_near[..., None] + (du_far - du_near)[..., None] * nodes
         d_width_x = (du_far - du_near) / np.maximum(width, 1e-300)  # d ln width / d ln T
         f_u, f_t, f_s = (a.reshape(g.shape) for a in (f_u, f_t, f_s))
-
-        def integral(factor):
-            return (weight @ (g * factor))[..., 0, :]
-
-        d_x = integral(f_u * du_x[..., None]) + h * d_width_x[..., None]
-        d_y = integral(f_u) - h  # every u moves with ln v; 1/v
-        d_o = integral(f_t) / (OZONE_SCALE_PPB + o)[:, None, None]
-        d_s = integral(f_s)
-        d_log_h = np.stack([d_x, d_y, d_o, d_s], axis=-1) / np.maximum(h, 1e-300)[..., None]
+        g_u = g * f_u
+        # the bin integrals of g and of g times each slope, in one product: (points, bins, 5, annulus)
+        sums = (weight @ np.concatenate([g, g_u * du_x[..., None], g_u, g * f_t, g * f_s], axis=-1))
+        sums = sums.reshape(g.shape[:2] + (5, 4))
+        h = sums[..., 0, :]
+        d_x = sums[..., 1, :] + h * d_width_x[..., None]
+        d_y = sums[..., 2, :] - h  # every u moves with ln v; 1/v
+        d_o = sums[..., 3, :] / (OZONE_SCALE_PPB + o)[:, None, None]
+        d_log_h = np.stack([d_x, d_y, d_o, sums[..., 4, :]], axis=-1) / np.maximum(h, 1e-300)[..., None]
         return BinMeans(h, d_log_h)
 
     def _log_g(self, arena, t, s, u, jacobian: bool):
@@ -193,23 +194,24 @@ class ContinuousStreamModel:
         pos = (u - self.u0) / LOG_RANGE_STEP
         if pos.min() < 1 or pos.max() > self.n_u - 2:
             raise ValueError(f"ranges outside the continuous model's span {RANGE_SPAN_M} m")
-        # each point's own run of u nodes (its window's ranges), all runs as long as the longest
+        # each point's own run of u nodes (its window's ranges), all runs as long as the longest,
+        # of its four corners (t, s), (t, s + 1), (t + 1, s), (t + 1, s + 1)
         m0 = np.floor(pos.min(axis=1)).astype(np.int64) - 1
         m_count = int((np.floor(pos.max(axis=1)).astype(np.int64) - m0).max()) + 3
-        m_index = np.minimum(m0[:, None] + np.arange(m_count), self.n_u - 1)
-        rows = self.nodes[arena[:, None, None, None], (i[:, None] + np.arange(2))[:, :, None, None],
-                          (j[:, None] + np.arange(2))[:, None, :, None], :, m_index[:, None, None, :]]
-        # (points, corner t, corner s, u, quantity, annulus) -> (points, corners x quantity, u x annulus)
-        rows = rows.transpose(0, 1, 2, 4, 3, 5).reshape(t.shape + (16, m_count * 4))
+        n_s = self.s_nodes.size
+        corners = ((arena * self.t_nodes.size + i) * n_s + j)[:, None] + np.array([0, 1, n_s, n_s + 1])
+        rows = np.minimum((corners * self.n_u + m0[:, None])[:, None, :] + np.arange(m_count)[:, None],
+                          ((corners + 1) * self.n_u - 1)[:, None, :])  # (points, u, corner)
+        # (points, u, corners x quantity, annulus) weighed: (points, u, value / d t / d s, annulus)
         n_q = weights.shape[1]
-        at_nodes = (weights @ rows).reshape(t.size, n_q, m_count, 4).transpose(0, 2, 1, 3)  # (points, u, q, annulus)
+        at_nodes = weights[:, None] @ self._node_rows.take(rows, axis=0).reshape(t.shape + (m_count, 16, 4))
         k = np.floor(pos).astype(np.int64)
         flat = at_nodes.reshape(t.size * m_count, n_q * 4)
         index = (np.arange(t.size) * m_count)[:, None, None] + (k - m0[:, None] - 1)[..., None] + np.arange(4)
         lagrange = _lagrange4(pos - k)
         if not jacobian:
-            return (lagrange[..., :1, :] @ flat[index])[..., 0, :4], None, None, None
-        out = (lagrange @ flat[index]).reshape(u.shape + (2, n_q, 4))  # (points, k, value / d u, q, annulus)
+            return (lagrange[..., :1, :] @ flat.take(index, axis=0))[..., 0, :4], None, None, None
+        out = (lagrange @ flat.take(index, axis=0)).reshape(u.shape + (2, n_q, 4))  # (points, k, value / d u, q, annulus)
         return out[..., 0, 0, :], out[..., 0, 1, :], out[..., 0, 2, :], out[..., 1, 0, :] / LOG_RANGE_STEP
 
 
