@@ -71,22 +71,23 @@ def ozone_coordinate(ozone_ppb):
     return np.log1p(np.asarray(ozone_ppb, dtype=float) / OZONE_SCALE_PPB)
 
 
-def _hermite(a):
-    """Cubic Hermite basis at a (..., ) in [0, 1]: values and slopes (..., 4): h00, h10, h01, h11."""
-    a2, a3 = a * a, a * a * a
-    values = np.stack([2 * a3 - 3 * a2 + 1, a3 - 2 * a2 + a, -2 * a3 + 3 * a2, a3 - a2], axis=-1)
-    slopes = np.stack([6 * a2 - 6 * a, 3 * a2 - 4 * a + 1, -6 * a2 + 6 * a, 3 * a2 - 2 * a], axis=-1)
-    return values, slopes
+#: Cubic Hermite basis h00, h10, h01, h11 and its slopes, on the powers (1, a, a^2, a^3) of a in [0, 1].
+HERMITE = np.array([[1, 0, 0, 0, 0, 1, 0, 0],
+                    [0, 1, 0, 0, -6, -4, 6, -2],
+                    [-3, -2, 3, -1, 6, 3, -6, 3],
+                    [2, 1, -2, 1, 0, 0, 0, 0]], dtype=float)
+#: Four-point Lagrange weights at s relative to nodes -1, 0, 1, 2, and their slopes, on the powers
+#: (1, s, s^2, s^3).
+LAGRANGE = np.array([[0, 6, 0, 0, -2, -3, 6, -1],
+                     [-2, -3, 6, -1, 6, -12, 6, 0],
+                     [3, -6, 3, 0, -3, 9, -9, 3],
+                     [-1, 3, -3, 1, 0, 0, 0, 0]], dtype=float) / 6
 
 
-def _lagrange4(s):
-    """Four-point Lagrange weights at s (..., ) relative to nodes -1, 0, 1, 2, and their slopes in
-    s: (..., 2, 4)."""
-    sm1, s1, s2 = s + 1, s - 1, s - 2
-    values = [-s * s1 * s2 / 6, sm1 * s1 * s2 / 2, -sm1 * s * s2 / 2, sm1 * s * s1 / 6]
-    slopes = [-(s1 * s2 + s * s2 + s * s1) / 6, (s1 * s2 + sm1 * s2 + sm1 * s1) / 2,
-              -(s * s2 + sm1 * s2 + sm1 * s) / 2, (s * s1 + sm1 * s1 + sm1 * s) / 6]
-    return np.stack([np.stack(values, axis=-1), np.stack(slopes, axis=-1)], axis=-2)
+def _cubic_powers(a):
+    """(1, a, a^2, a^3) (..., 4) of a (...)."""
+    a2 = a * a
+    return np.stack([np.ones_like(a), a, a2, a2 * a], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -186,11 +187,16 @@ class ContinuousStreamModel:
         s_pos = np.clip((s - self.s_nodes[0]) / self.h_s, 0.0, self.s_nodes.size - 1)
         i = np.minimum(t_pos.astype(np.int64), self.t_nodes.size - 2)
         j = np.minimum(s_pos.astype(np.int64), self.s_nodes.size - 2)
-        (bt, dbt), (bs, dbs) = _hermite(t_pos - i), _hermite(s_pos - j)
-        bases = [(bt, bs)] + ([(dbt / self.h_t, bs), (bt, dbs / self.h_s)] if jacobian else [])
+        # Hermite values and slopes in t and s (points, 2 axes, 8), each (corner, value / slope) as 2 x 2
+        basis = (_cubic_powers(np.stack([t_pos - i, s_pos - j], axis=1)) @ HERMITE).reshape(-1, 2, 2, 2, 2)
+        values, slopes = basis[:, :, 0], basis[:, :, 1]
+        if jacobian:  # the products for the value, d / d t and d / d s
+            bt = np.stack([values[:, 0], slopes[:, 0] / self.h_t, values[:, 0]], axis=1)
+            bs = np.stack([values[:, 1], values[:, 1], slopes[:, 1] / self.h_s], axis=1)
+        else:
+            bt, bs = values[:, :1], values[:, 1:]
         # weight of (corner t, corner s, quantity kt + 2 ks) with kt, ks = 0 for a value, 1 for a slope
-        weights = np.stack([np.einsum("pik,pjl->pijlk", a.reshape(-1, 2, 2), b.reshape(-1, 2, 2)).reshape(-1, 16)
-                            for a, b in bases], axis=1)  # (points, value / d t / d s, 16)
+        weights = (bt[:, :, :, None, None, :] * bs[:, :, None, :, :, None]).reshape(t.size, -1, 16)
         pos = (u - self.u0) / LOG_RANGE_STEP
         if pos.min() < 1 or pos.max() > self.n_u - 2:
             raise ValueError(f"ranges outside the continuous model's span {RANGE_SPAN_M} m")
@@ -208,7 +214,7 @@ class ContinuousStreamModel:
         k = np.floor(pos).astype(np.int64)
         flat = at_nodes.reshape(t.size * m_count, n_q * 4)
         index = (np.arange(t.size) * m_count)[:, None, None] + (k - m0[:, None] - 1)[..., None] + np.arange(4)
-        lagrange = _lagrange4(pos - k)
+        lagrange = (_cubic_powers(pos - k) @ LAGRANGE).reshape(u.shape + (2, 4))
         if not jacobian:
             return (lagrange[..., :1, :] @ flat.take(index, axis=0))[..., 0, :4], None, None, None
         out = (lagrange @ flat.take(index, axis=0)).reshape(u.shape + (2, n_q, 4))  # (points, k, value / d u, q, annulus)
