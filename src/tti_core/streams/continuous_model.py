@@ -49,6 +49,9 @@ OZONE_SCALE_PPB = 10.0
 RANGE_SPAN_M = (50.0, 7000.0)
 LOG_RANGE_STEP = 0.05
 GAUSS_NODES = 4
+#: Points per block of a Jacobian evaluation: a block's temporaries (about 30 kB a point) stay in
+#: cache (measured: 1024 points at once 72 us a point, in blocks of 64 39 us).
+JACOBIAN_CHUNK = 64
 
 
 @dataclass(frozen=True)
@@ -149,6 +152,10 @@ class ContinuousStreamModel:
         arena, o, s, x, y = (np.atleast_1d(a) for a in np.broadcast_arrays(arena, ozone_ppb, log_visibility, log_tti,
                                                                           log_velocity))
         edges = np.asarray(edges_before_end_s, dtype=float)
+        if jacobian and arena.size > JACOBIAN_CHUNK:  # each point's means are its own: blocks give the same numbers
+            parts = [self.bin_means(*(a[k:k + JACOBIAN_CHUNK] for a in (arena, o, s, x, y)), edges, jacobian=True)
+                     for k in range(0, arena.size, JACOBIAN_CHUNK)]
+            return BinMeans(np.concatenate([b.h for b in parts]), np.concatenate([b.d_log_h for b in parts]))
         # ln R at the bin edges (points, edges) and at each bin's Gauss points (points, bins, gauss):
         # bin b runs from edge b (earlier, farther) to edge b + 1 (later, nearer); h = 1/v integral g du
         tti = np.exp(x)
