@@ -129,7 +129,9 @@ def measure(node, seconds: float, env: dict | None, estimators: bool = False) ->
         package, exe, params = ESTIMATOR_NODES[family]
         procs[exe] = spawn(package, exe, *params, env=env)
     deadline = time.monotonic() + (ESTIMATOR_START_S if estimators else 30)
-    while time.monotonic() < deadline and (node.count_publishers("/uv/window") < 1 or node.count_subscribers("/uv/frame") < 2
+    # aoa_rings' subscription; the recorder subscribes once it sees the imager's publisher (it learns
+    # the type from it), which the imager's wait_for_subscribers:=2 waits for
+    while time.monotonic() < deadline and (node.count_publishers("/uv/window") < 1 or node.count_subscribers("/uv/frame") < 1
                                            or any(node.count_publishers(f"/tti/{f}/estimate") < 1 for f in estimate_ms)):
         rclpy.spin_once(node, timeout_sec=0.1)
     # a long, slow, bright engagement: a source in view for the whole run
