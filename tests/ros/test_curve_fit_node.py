@@ -5,12 +5,14 @@ seeded engagement; /diagnostics; bad input and bad parameters refused without a 
 The engagement (tests/ros/samples.py): Poisson draws of the signal model at ATM 5, 500 m/s, the
 last frame at 1200 m, 128-pixel geometry (the models' own), TTI 2.4 s at the last frame.
 """
+import os
+
 import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
 
-from pipeline_tools import make_node, run_node  # noqa: E402
+from pipeline_tools import close, make_node, run_node  # noqa: E402
 from rostools import ros_context  # noqa: E402
 from samples import T0_NS, both_streams, window_msgs  # noqa: E402
 from tti_core.estimate import Status  # noqa: E402
@@ -175,3 +177,17 @@ def test_refuses_bad_method_parameters(values, words):
     with ros_context() as ctx:
         with pytest.raises(ParameterError, match=words):
             make_node(CurveFitNode, ctx, **values)
+
+
+@pytest.mark.parametrize("every_window", [False, True], ids=["live", "every_window"])
+def test_the_live_worker_runs_below_the_node_priority(every_window):
+    """worker_nice lowers the worker process's priority in live operation only (so that the sensor
+    chain keeps its cores); an every-window run's worker keeps the node's."""
+    ours = os.nice(0)
+    with ros_context() as ctx:
+        node = make_node(CurveFitNode, ctx, every_window=every_window, worker_nice=5)
+        try:
+            assert node.worker.started.result(timeout=120) == (ours if every_window else min(ours + 5, 19))
+        finally:
+            node.stop_worker()
+            close([node])

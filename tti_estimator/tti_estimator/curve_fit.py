@@ -87,7 +87,8 @@ class CurveFitNode(WindowEstimatorNode):
         self.cset, self.rings = None, None
         if self.p.method == CONTINUOUS:
             self.aoa = AoaCell(self.p.aoa_grid_deg)
-            self.worker = EstimatorWorker(self, self.method_name, self.publish_result, every_window=self.p.every_window)
+            self.worker = EstimatorWorker(self, self.method_name, self.publish_result, every_window=self.p.every_window,
+                                          nice=self.p.worker_nice)
             where = f"in a worker process, models on an AOA grid of {self.p.aoa_grid_deg:g} deg"
         elif self.p.method == HYBRID:
             self.cset = load_node_set(self, self.p.canonical_set_path)

@@ -11,7 +11,12 @@ milliseconds a window (joint/continuous_exact about a second), so on a loaded ma
 stream at 10 Hz outruns them. A guard
 condition hands each estimate back to the executor's thread, which publishes it, so every ROS
 call stays on one thread. A worker that dies (idle or mid-window) is reported at ERROR
-(worker_restarts) and replaced.
+(worker_restarts) and replaced. In live operation the worker runs at a lower priority (the
+worker_nice parameter): always busy with the newest window, at the node's priority it took the
+cores from the sensor chain, which then fell seconds behind its frames and never caught up
+(bench_pipeline --estimators on 2 cores: /uv/window 18.5 s late at the median, 21.8 ms with the
+workers at nice 10); every-window runs keep the node's priority, since there every estimate is
+wanted as soon as it can be had.
 """
 from __future__ import annotations
 
@@ -33,8 +38,9 @@ class EstimatorWorker:
     """One method's windows estimated in a worker process; publish(key, estimate) on the node's
     executor thread for each, in the order submitted."""
 
-    def __init__(self, node, method: str, publish: Callable, every_window: bool):
+    def __init__(self, node, method: str, publish: Callable, every_window: bool, nice: int = 0):
         self.node, self.method, self._publish, self.every_window = node, method, publish, every_window
+        self.nice = 0 if every_window else nice
         self._waiting: deque = deque()  # (key, args)
         self._busy = False
         self._done: deque = deque()  # (key, future) finished in the pool's thread
@@ -43,8 +49,8 @@ class EstimatorWorker:
 
     def _new_pool(self) -> ProcessPoolExecutor:
         pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=partial(worker_process.start, self.method))
-        pool.submit(worker_process.ready)  # starts it now: the model is built while the first window fills
+                                   initializer=partial(worker_process.start, self.method, self.nice))
+        self.started = pool.submit(worker_process.ready)  # starts it now: the model is built while the first window fills
         return pool
 
     @property
@@ -133,9 +139,15 @@ EVERY_WINDOW_PARAM_DESCRIPTION = (
     "counted on /diagnostics as windows_superseded)")
 
 
+WORKER_NICE_PARAM = Param(
+    "worker_nice", 10, "worker methods, every_window false: how much lower than the node's the worker process's "
+    "priority is (a niceness, 0 to 19), so that the sensor chain keeps the cores it needs; every_window runs keep "
+    "the node's", low=0, high=19)
+
+
 def worker_params(methods: str) -> list[Param]:
-    """The every_window and aoa_grid_deg parameters of a window node whose `methods` (e.g.
-    'continuous') run in the worker, on the model of the AOA cell."""
-    return [Param("every_window", False, f"{methods}: " + EVERY_WINDOW_PARAM_DESCRIPTION),
+    """The every_window, worker_nice and aoa_grid_deg parameters of a window node whose `methods`
+    (e.g. 'continuous') run in the worker, on the model of the AOA cell."""
+    return [Param("every_window", False, f"{methods}: " + EVERY_WINDOW_PARAM_DESCRIPTION), WORKER_NICE_PARAM,
             Param("aoa_grid_deg", 2.0, f"{methods}: AOA grid its models are built on (0: boresight whatever the AOA)",
                   "deg", low=0.0, high=45.0)]

@@ -45,7 +45,7 @@ from tti_ros.conversions import ARRAY_FRAME_ID, BadMessage, msg_to_ring_bin
 from tti_ros.diagnostics import Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
-from tti_estimator.estimator_worker import EVERY_WINDOW_PARAM_DESCRIPTION, EstimatorWorker, WorkerHost
+from tti_estimator.estimator_worker import EVERY_WINDOW_PARAM_DESCRIPTION, WORKER_NICE_PARAM, EstimatorWorker, WorkerHost
 from tti_estimator.aoa_models import AoaCell, AoaFollower, ModelCache
 from tti_estimator.window_node import estimate_publishers, publish_estimate
 
@@ -59,6 +59,7 @@ PARAMS = [
           "joint/continuous_exact: prior probability that the atmosphere is one of the 27 presets, in (0, 1)",
           check=lambda v: check_range("preset_prior_mass", v, 0.0, 1.0, low_inclusive=False, high_inclusive=False)),
     Param("every_window", False, EVERY_WINDOW_PARAM_DESCRIPTION),
+    WORKER_NICE_PARAM,
     Param("aoa_grid_deg", 2.0, "AOA grid the joint models are built on (0: the boresight model whatever the AOA)",
           "deg", low=0.0, high=45.0),
     Param("lag_frames", 50, "frames the window stream may lag a ring bin before the rings go alone", "frames",
@@ -76,7 +77,8 @@ class FusionNode(WorkerHost, AoaFollower, Node):
         self.diag = Diagnostics(self)
         self.aoa = AoaCell(self.p.aoa_grid_deg)
         self.diag.values["model_aoa_deg"] = self.aoa.label
-        self.worker = (EstimatorWorker(self, self.p.method, self.publish, every_window=self.p.every_window)
+        self.worker = (EstimatorWorker(self, self.p.method, self.publish, every_window=self.p.every_window,
+                                       nice=self.p.worker_nice)
                        if self.p.method != joint_poisson.METHOD else None)
         self._worker_estimate = joint_continuous.estimate_joint_continuous  # with the windows bound, in the worker
         if self.p.method == joint_exact.METHOD:

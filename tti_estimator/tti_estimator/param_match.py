@@ -59,7 +59,7 @@ class ParamMatchNode(WindowEstimatorNode):
         if self.p.method == CONTINUOUS:
             self.aoa = AoaCell(self.p.aoa_grid_deg)
             self.worker = EstimatorWorker(self, self.method_name, self.publish_result,
-                                         every_window=self.p.every_window)
+                                         every_window=self.p.every_window, nice=self.p.worker_nice)
             self.get_logger().info(f"method {self.p.method}, in a worker process; models on an AOA grid of "
                                    f"{self.p.aoa_grid_deg:g} deg")
             return

@@ -34,13 +34,16 @@ METHODS = (joint_continuous.METHOD, pm_continuous.METHOD, cf_continuous.METHOD, 
 LATTICE_MODES = {pm_continuous.METHOD: "rings", cf_continuous.METHOD: "window", joint_continuous.METHOD: "joint"}
 
 
-def start(method: str) -> None:
+def start(method: str, nice: int = 0) -> None:
     """The process's initializer: it ignores STOP_SIGNALS (a Ctrl-C reaches the whole process
     group; the node ends this process through the pool), ends itself if the node dies without
-    that (SIGKILL), and builds the method's boresight model and coarse lattice. A Ctrl-C in the half second before
-    this runs ends the process with a traceback, and the node goes on to stop as asked."""
+    that (SIGKILL), lowers its priority by nice (0 to 19) and builds the method's boresight model
+    and coarse lattice. A Ctrl-C in the half second before this runs ends the process with a
+    traceback, and the node goes on to stop as asked."""
     for sig in STOP_SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
+    if nice:
+        os.nice(nice)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
     model = _model(method, 0.0, 0.0)
     if method in LATTICE_MODES:
@@ -53,9 +56,10 @@ def _exit_with_parent(parent_pid: int) -> None:
     os._exit(0)  # orphaned: the pool's queues would keep this process waiting forever
 
 
-def ready() -> bool:
-    """A no-op task: sending it starts the process (and its initializer) ahead of the first window."""
-    return True
+def ready() -> int:
+    """A task that starts the process (and its initializer) ahead of the first window; its
+    niceness."""
+    return os.nice(0)
 
 
 def _model(method: str, azimuth_deg: float, elevation_deg: float):
