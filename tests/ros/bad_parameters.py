@@ -60,7 +60,8 @@ frames_per_bin:=0 frames_per_bin:=1001 frames_per_bin:=2.5 aoa_frames:=0 aoa_fra
 
 PARAM_MATCH = _p("param_match", *"""\
 method:= method:=nope method:=5 method:=Poisson window_length:=19 window_length:=21 window_length:=0
-window_length:=20.0 qos_reliability:=best canonical_set_path:=5""".split()) + [
+window_length:=20.0 qos_reliability:=best canonical_set_path:=5 worker_nice:=-1 worker_nice:=20
+worker_nice:=1.5""".split()) + [
     ("param_match", ["--ros-args", "-p", "canonical_set_path:={tmp}/garbage.npz"], "canonical_set_path"),
     ("param_match", ["--ros-args", "-p", "canonical_set_path:={tmp}/a_directory"], "canonical_set_path"),
     ("param_match", ["--ros-args", "-p", "canonical_set_path:={tmp}/no_such_dir/set.npz"], "canonical_set_path"),
@@ -71,7 +72,8 @@ CURVE_FIT = _p("curve_fit", *"""\
 method:= method:=x method:=Profile window_length:=9 window_length:=10001 window_length:=x
 publish_every_frames:=0 publish_every_frames:=10001 zeta:=0.4 zeta:=2.1 zeta:=.nan zeta:=1
 local_average_below:=-1.0 local_average_below:=.inf qos_reliability:= method:=Continuous every_window:=maybe
-aoa_grid_deg:=46.0 aoa_grid_deg:=-1.0 lag_frames:=0 lag_frames:=10001 canonical_set_path:=5""".split()) + [
+aoa_grid_deg:=46.0 aoa_grid_deg:=-1.0 lag_frames:=0 lag_frames:=10001 canonical_set_path:=5
+worker_nice:=20""".split()) + [
     ("curve_fit", ["--ros-args", "-p", "window_length:=150"], "window_length"),  # continuous takes 200
     ("curve_fit", ["--ros-args", "-p", "method:=hybrid", "-p", "publish_every_frames:=15"], "publish_every_frames"),
     ("curve_fit", ["--ros-args", "-p", "method:=hybrid", "-p", "canonical_set_path:={tmp}/a_directory"],
@@ -81,7 +83,7 @@ aoa_grid_deg:=46.0 aoa_grid_deg:=-1.0 lag_frames:=0 lag_frames:=10001 canonical_
 FUSION = _p("fusion", *"""\
 method:= method:=joint method:=joint/thesis preset_prior_mass:=0.0 preset_prior_mass:=1.0 preset_prior_mass:=-0.1
 preset_prior_mass:=.nan aoa_grid_deg:=-1.0 aoa_grid_deg:=46.0 aoa_grid_deg:=2 lag_frames:=0 lag_frames:=10001
-qos_reliability:=x""".split())
+qos_reliability:=x worker_nice:=-1""".split())
 
 TRACKER = _p("tracker", *"""\
 input:= input:=1x input:=~x input:={x} input:=a//b window_s:=0.0 window_s:=601.0 gate_sigma:=0.4

@@ -14,9 +14,9 @@ call stays on one thread. A worker that dies (idle or mid-window) is reported at
 (worker_restarts) and replaced. In live operation the worker runs at a lower priority (the
 worker_nice parameter): always busy with the newest window, at the node's priority it took the
 cores from the sensor chain, which then fell seconds behind its frames and never caught up
-(bench_pipeline --estimators on 2 cores: /uv/window 18.5 s late at the median, 21.8 ms with the
-workers at nice 10); every-window runs keep the node's priority, since there every estimate is
-wanted as soon as it can be had.
+(bench_pipeline --estimators on 2 cores: /uv/window 7.5 to 18.5 s late at the median, 19 to 22 ms
+with the workers at nice 10); every-window runs keep the node's priority, since there every
+estimate is wanted as soon as it can be had.
 """
 from __future__ import annotations
 
@@ -50,7 +50,8 @@ class EstimatorWorker:
     def _new_pool(self) -> ProcessPoolExecutor:
         pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                                    initializer=partial(worker_process.start, self.method, self.nice))
-        self.started = pool.submit(worker_process.ready)  # starts it now: the model is built while the first window fills
+        # starts it now: the model is built while the first window fills (the result: its niceness)
+        self.started = pool.submit(worker_process.ready)
         return pool
 
     @property

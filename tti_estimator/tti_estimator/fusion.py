@@ -45,7 +45,8 @@ from tti_ros.conversions import ARRAY_FRAME_ID, BadMessage, msg_to_ring_bin
 from tti_ros.diagnostics import Diagnostics
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
-from tti_estimator.estimator_worker import EVERY_WINDOW_PARAM_DESCRIPTION, WORKER_NICE_PARAM, EstimatorWorker, WorkerHost
+from tti_estimator.estimator_worker import (EVERY_WINDOW_PARAM_DESCRIPTION, WORKER_NICE_PARAM, EstimatorWorker,
+                                            WorkerHost)
 from tti_estimator.aoa_models import AoaCell, AoaFollower, ModelCache
 from tti_estimator.window_node import estimate_publishers, publish_estimate
 

@@ -224,7 +224,8 @@ class ContinuousStreamModel:
         lagrange = (_cubic_powers(pos - k) @ LAGRANGE).reshape(u.shape + (2, 4))
         if not jacobian:
             return (lagrange[..., :1, :] @ flat.take(index, axis=0))[..., 0, :4], None, None, None
-        out = (lagrange @ flat.take(index, axis=0)).reshape(u.shape + (2, n_q, 4))  # (points, k, value / d u, q, annulus)
+        # (points, k, value / d u, q, annulus)
+        out = (lagrange @ flat.take(index, axis=0)).reshape(u.shape + (2, n_q, 4))
         return out[..., 0, 0, :], out[..., 0, 1, :], out[..., 0, 2, :], out[..., 1, 0, :] / LOG_RANGE_STEP
 
 
