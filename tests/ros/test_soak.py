@@ -66,7 +66,9 @@ def soak(seconds: float, tmp_path):
             {st.name.rsplit("/", 1)[-1]: int({kv.key: kv.value for kv in st.values}.get("windows_superseded", 0))
              for st in m.status}), 100)
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (node.count_subscribers("/uv/frame") >= 2 and
+        # aoa_rings' subscription: the recorder subscribes once it sees the imager's publisher (it
+        # takes the type from it), which the imager's wait_for_subscribers:=2 waits for
+        while time.monotonic() < deadline and not (node.count_subscribers("/uv/frame") >= 1 and
                                                    node.count_publishers("/tti/fusion/estimate")):
             executor.spin_once(timeout_sec=0.1)
         # a slow, bright engagement in clear air keeps a source in view for the whole run: from
