@@ -17,9 +17,9 @@
     # windows skipped are counted on /diagnostics as windows_superseded)
     every_window: false
     # worker methods, every_window false: how much lower than the node's the worker process's
-    # priority is (a niceness, 0 to 19), so that the sensor chain keeps the cores it needs;
-    # every_window runs keep the node's; [0, 19]
-    worker_nice: 10
+    # priority is (a niceness, 0 to 19; 10 on a loaded computer keeps the sensor chain's cores for
+    # it, at the cost of fewer continuous estimates); every_window runs keep the node's; [0, 19]
+    worker_nice: 0
     # continuous: AOA grid its models are built on (0: boresight whatever the AOA) [deg]; [0, 45]
     aoa_grid_deg: 2.0
     # hybrid: canonical set file (empty: $TTI_CACHE_DIR or ~/.cache/tti_core); built there if

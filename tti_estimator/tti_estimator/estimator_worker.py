@@ -11,11 +11,13 @@ milliseconds a window (joint/continuous_exact about a second), so on a loaded ma
 stream at 10 Hz outruns them. A guard
 condition hands each estimate back to the executor's thread, which publishes it, so every ROS
 call stays on one thread. A worker that dies (idle or mid-window) is reported at ERROR
-(worker_restarts) and replaced. In live operation the worker runs at a lower priority (the
-worker_nice parameter): always busy with the newest window, at the node's priority it took the
-cores from the sensor chain, which then fell seconds behind its frames and never caught up
-(bench_pipeline --estimators on 2 cores: /uv/window 7.5 to 18.5 s late at the median, 19 to 22 ms
-with the workers at nice 10); every-window runs keep the node's priority, since there every
+(worker_restarts) and replaced. In live operation the worker may run at a lower priority (the
+worker_nice parameter, default 0): always busy with the newest window, at the node's priority the
+workers take the cores from the sensor chain, which then falls seconds behind its frames and does
+not catch up (bench_pipeline --estimators on 2 cores: /uv/window 7.5 to 18.5 s late at the median,
+19 to 22 ms with the workers at nice 10); but at nice 10 the real-time demo's nine estimators
+leave the workers little (joint/continuous 2 estimates of 67 windows against 26 at nice 0), so
+the default keeps the node's priority. Every-window runs always keep it, since there every
 estimate is wanted as soon as it can be had.
 """
 from __future__ import annotations
@@ -141,9 +143,9 @@ EVERY_WINDOW_PARAM_DESCRIPTION = (
 
 
 WORKER_NICE_PARAM = Param(
-    "worker_nice", 10, "worker methods, every_window false: how much lower than the node's the worker process's "
-    "priority is (a niceness, 0 to 19), so that the sensor chain keeps the cores it needs; every_window runs keep "
-    "the node's", low=0, high=19)
+    "worker_nice", 0, "worker methods, every_window false: how much lower than the node's the worker process's "
+    "priority is (a niceness, 0 to 19; 10 on a loaded computer keeps the sensor chain's cores for it, at the cost of "
+    "fewer continuous estimates); every_window runs keep the node's", low=0, high=19)
 
 
 def worker_params(methods: str) -> list[Param]:
