@@ -139,24 +139,30 @@ class CoarseLattice:
         self.log_prior = self.theta[:, 0] + 2.0 * self.theta[:, 1] + np.log(
             np.repeat([trapezoid_o[i] * trapezoid_s[j] for _, i, j in grid], n))
         self.x_index = np.rint((self.theta[:, 0] - LOG_BOUNDS[0, 0]) / COARSE_STEPS[0]).astype(np.int64)
+        # the quadrature's moments: theta centred on the box's middle (so that E[c^2] - E[c]^2 keeps
+        # the digits of a narrow posterior) and its squares, and the sds it needs to resolve
+        centred = self.theta - 0.5 * (self.theta.min(axis=0) + self.theta.max(axis=0))
+        self._moments = np.ascontiguousarray(np.column_stack([centred, centred ** 2]))
+        self._resolve = RESOLVE * np.array([COARSE_STEPS[0], COARSE_STEPS[1], np.diff(COARSE_OZONE_PPB).max(),
+                                            np.diff(np.log(COARSE_VISIBILITY_KM)).max()])
         # the seeds' groups (arena and ozone third) and each arena's points by ln T, found once
         group = self.arena * 3 + np.minimum((3 * self.ozone_level) // len(COARSE_OZONE_PPB), 2)
         self._groups = [np.flatnonzero(group == g) for g in np.unique(group)]
-        self._profiles = [_ProfileIndex(self.theta[:, 0], np.flatnonzero(self.arena == a)) for a in range(len(ARENAS))]
+        self._profiles = [_ProfileIndex(self.x_index, self.theta[:, 0], np.flatnonzero(self.arena == a))
+                          for a in range(len(ARENAS))]
 
     def quadrature(self, score: np.ndarray) -> tuple[np.ndarray, np.ndarray, int] | None:
         """(ln T knots, CDF, best point) of the lattice's posterior where it resolves it (a broad
         posterior: sds of ln T, ln v, ozone and ln V each at least RESOLVE of the lattice's steps),
         else None."""
-        w = np.exp(score - score.max())
-        w /= w.sum()
-        spacing = np.array([COARSE_STEPS[0], COARSE_STEPS[1], np.diff(COARSE_OZONE_PPB).max(),
-                            np.diff(np.log(COARSE_VISIBILITY_KM)).max()])
-        mean = w @ self.theta
-        sd = np.sqrt(np.maximum(w @ (self.theta - mean) ** 2, 0.0))
-        if np.any(sd < RESOLVE * spacing):
+        w = score - score.max()
+        np.exp(w, out=w)
+        total = w.sum()
+        moments = (w @ self._moments) / total  # E[c], E[c^2] of theta centred on the box (one product)
+        sd = np.sqrt(np.maximum(moments[4:] - moments[:4] ** 2, 0.0))
+        if np.any(sd < self._resolve):
             return None
-        mass = np.bincount(self.x_index, weights=w)
+        mass = np.bincount(self.x_index, weights=w) / total
         knots = LOG_BOUNDS[0, 0] - COARSE_STEPS[0] / 2 + COARSE_STEPS[0] * np.arange(mass.size + 1)
         return knots, np.concatenate([[0.0], np.cumsum(mass)]), int(np.argmax(score))
 
@@ -191,15 +197,16 @@ class CoarseLattice:
 
 
 class _ProfileIndex:
-    """An arena's lattice points grouped by ln T: members (the points, ln T ascending, the lattice's
-    order within a value), the distinct ln T values, and where each value's run starts and its length."""
+    """An arena's lattice points grouped by their ln T step (CoarseLattice.x_index): members (the
+    points, ln T ascending, the lattice's order within a step), each step's ln T value, and where
+    each step's run starts and its length."""
 
-    def __init__(self, log_tti: np.ndarray, members: np.ndarray):
-        values, inverse = np.unique(np.round(log_tti[members], 9), return_inverse=True)
-        order = np.argsort(inverse, kind="stable")
-        self.members, self.values = members[order], values
-        self.counts = np.bincount(inverse, minlength=values.size)
-        self.starts = np.concatenate([[0], np.cumsum(self.counts)[:-1]])
+    def __init__(self, x_index: np.ndarray, log_tti: np.ndarray, members: np.ndarray):
+        self.members = members[np.argsort(x_index[members], kind="stable")]
+        steps = x_index[self.members]
+        self.starts = np.flatnonzero(np.diff(steps, prepend=-1))
+        self.counts = np.diff(np.append(self.starts, steps.size))
+        self.values = log_tti[self.members[self.starts]]
 
 
 EDGES_S = BIN_S * np.arange(N_BINS, -1, -1, dtype=float)
