@@ -55,19 +55,22 @@ def sample_poisson(means: np.ndarray, rng: np.random.Generator, split_mean: floa
 
     Pixels with mean <= split_mean share one Poisson total that is spread multinomially in
     proportion to their means (the same joint law, at a cost set by the counts, not the pixels).
+    The cumulative sum runs over every pixel, the others' means as zeros (adding 0.0 leaves each
+    partial sum as it is), so a draw lands on a pixel's own index without gathering the faint ones.
     """
     counts = np.zeros(means.size, dtype=np.int64)
     faint = means <= split_mean
     bright = np.flatnonzero(~faint)
     if bright.size:
         counts[bright] = rng.poisson(means[bright])
-    faint_idx = np.flatnonzero(faint & (means > 0))
-    if faint_idx.size:
-        cumulative = np.cumsum(means[faint_idx])
-        n = rng.poisson(cumulative[-1])
+    cumulative = np.cumsum(np.where(faint, means, 0.0))
+    total = float(cumulative[-1]) if means.size else 0.0
+    if total > 0.0:
+        n = rng.poisson(total)
         if n:
-            hits = np.searchsorted(cumulative, rng.random(n) * cumulative[-1], side="right")
-            counts[faint_idx] += np.bincount(np.minimum(hits, faint_idx.size - 1), minlength=faint_idx.size)
+            hits = np.searchsorted(cumulative, rng.random(n) * total, side="right")
+            last = np.searchsorted(cumulative, total, side="left")  # the last faint pixel with a mean
+            counts += np.bincount(np.minimum(hits, last), minlength=means.size)
     return counts
 
 
