@@ -21,9 +21,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import hashlib  # noqa: E402
 import json  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -81,16 +79,6 @@ def time_integrator() -> dict:
     return out
 
 
-def baseline(rev: str) -> dict:
-    """time_integrator() run on the tti_core of git revision rev, in a child process."""
-    from bench_results import sources_at
-
-    with tempfile.TemporaryDirectory() as folder:
-        child = subprocess.run([sys.executable, __file__, "--child"], env=sources_at(rev, Path(folder), ("src",)),
-                               check=True, capture_output=True, text=True)
-    return json.loads(child.stdout)
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline-rev", default="735cd6e", help="git revision timed as the baseline "
@@ -100,9 +88,10 @@ def main() -> int:
     if opts.child:
         print(json.dumps(time_integrator()))
         return 0
-    from bench_results import machine, write
+    from bench_results import baseline_env, child_json, machine, write
 
-    base = baseline(opts.baseline_rev)
+    with baseline_env(opts.baseline_rev) as env:  # time_integrator() on the baseline's tti_core
+        base = child_json(__file__, env=env)
     ours = time_integrator()
     result = {"frames": N_FRAMES, "scenario": "500 mW/sr at a sensor corner, 300 m/s from 3000 m, ATM 5",
               "baseline_rev": opts.baseline_rev, "ours": ours, "baseline": base,

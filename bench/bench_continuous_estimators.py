@@ -25,14 +25,11 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from bench_joint_tracker import machine, percentiles  # noqa: E402
+from bench_joint_tracker import percentiles  # noqa: E402
+from bench_results import baseline_env, child_json, machine, write  # noqa: E402
 from scipy.stats import beta  # noqa: E402
 
 from tti_core.estimate import Status  # noqa: E402
@@ -47,9 +44,6 @@ from tti_core.evaluation.cases import world_set  # noqa: E402
 from tti_core.evaluation.sampling import draw_fast  # noqa: E402
 from tti_core.evaluation.signals import StreamMeans, signal_model, stream_means  # noqa: E402
 from tti_core.streams.continuous_model import continuous_stream_model  # noqa: E402
-
-OUT = Path(__file__).parent / "results" / "continuous_estimators.json"
-
 
 def world_windows(n_cases: int, draws: int):
     """(true TTI s, rings (20, 3), window (200,)) of the first n_cases world cases, draws each."""
@@ -78,6 +72,16 @@ def continuous_estimators(model) -> dict:
     }
 
 
+def timed(run, windows) -> list:
+    """(CPU ms, estimate) of run on each (true TTI, rings, window), in order."""
+    out = []
+    for _, rings, window in windows:
+        start = time.process_time()
+        e = run(rings, window)
+        out.append((1e3 * (time.process_time() - start), e))
+    return out
+
+
 def run_child(cases: int, draws: int) -> dict:
     """Per continuous estimator: CPU ms, TTI, standard error and status of every window, in order."""
     runs = continuous_estimators(continuous_stream_model())
@@ -85,27 +89,19 @@ def run_child(cases: int, draws: int) -> dict:
     out = {}
     for name, run in runs.items():
         run(*windows[0][1:])  # warm-up: the lattice of its mode
-        rows = []
-        for _, rings, window in windows:
-            start = time.process_time()
-            e = run(rings, window)
-            rows.append([1e3 * (time.process_time() - start), e.tti_s, e.standard_error_s, int(e.status)])
-        out[name] = rows
+        out[name] = [[ms, e.tti_s, e.standard_error_s, int(e.status)] for ms, e in timed(run, windows)]
     return out
 
 
 def against_baseline(rev: str, cases: int, draws: int, rounds: int) -> dict:
     """This tree's continuous estimators against revision rev's on the same windows (module docstring)."""
-    from bench_results import sources_at
-
-    command = [sys.executable, __file__, "--child", "--cases", str(cases), "--draws", str(draws)]
+    args = ("--cases", str(cases), "--draws", str(draws))
     runs = {"baseline": [], "ours": []}
-    with tempfile.TemporaryDirectory() as folder:
-        env = {"baseline": sources_at(rev, Path(folder), ("src",)), "ours": dict(os.environ)}
+    with baseline_env(rev) as base_env:
+        env = {"baseline": base_env, "ours": None}
         for _ in range(rounds):
             for side in runs:
-                child = subprocess.run(command, env=env[side], check=True, capture_output=True, text=True)
-                runs[side].append(json.loads(child.stdout))
+                runs[side].append(child_json(__file__, args, env[side]))
     out = {"baseline_rev": rev, "rounds": rounds}
     for name in runs["ours"][0]:
         base, ours = (np.array([r[name] for r in runs[side]], dtype=float) for side in ("baseline", "ours"))
@@ -145,10 +141,8 @@ def main(argv=None) -> int:
               "cases": args.cases, "draws": args.draws}
     for name, run in estimators.items():
         ms, hits, z2, misfit, coarse = [], 0, [], 0, 0
-        for tti_s, rings, window in windows:
-            start = time.process_time()
-            e = run(rings, window)
-            ms.append(1e3 * (time.process_time() - start))
+        for (tti_s, _, _), (window_ms, e) in zip(windows, timed(run, windows)):
+            ms.append(window_ms)
             misfit += e.status is Status.MISFIT
             coarse += e.iterations == 0
             if e.valid:
@@ -159,7 +153,7 @@ def main(argv=None) -> int:
                         **({"coarse_path": coarse} if "continuous" in name else {})}
     if args.baseline_rev:
         result["against_baseline"] = against_baseline(args.baseline_rev, args.cases, args.draws, args.rounds)
-    OUT.write_text(json.dumps(result, indent=2) + "\n")
+    write("continuous_estimators", result)
     print(json.dumps(result, indent=2))
     return 0
 

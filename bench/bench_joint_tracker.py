@@ -20,11 +20,11 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import platform  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+from bench_results import machine  # noqa: E402
 
 from tti_core.estimate import Estimate, Status  # noqa: E402
 from tti_core.estimators.curve_fit.profile import fit_profile  # noqa: E402
@@ -43,11 +43,6 @@ from tti_core.tracking import TtiTracker  # noqa: E402
 OUT = Path(__file__).parent / "results" / "joint_tracker.json"
 LATENCY_ATMOSPHERES = (5, 6, 22)
 LATENCY_INTENSITIES = (5.0, 50.0, 500.0)
-
-
-def machine() -> dict:
-    return {"python": platform.python_version(), "numpy": np.__version__, "processor": platform.machine(),
-            "threads": 1, "load_average_1min": os.getloadavg()[0]}
 
 
 def percentiles(ms) -> dict:

@@ -39,7 +39,7 @@ import rclpy
 from ament_index_python.packages import get_package_prefix
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_results import machine, sources_at, write  # noqa: E402
+from bench_results import baseline_env, machine, write  # noqa: E402
 from tti_msgs.msg import RingSums, TtiEstimate  # noqa: E402
 from tti_ros import qos  # noqa: E402
 from tti_ros.bagio import bag_topics  # noqa: E402
@@ -92,9 +92,8 @@ def main() -> int:
     node = rclpy.create_node("bench_monitor")
     results = {}
     if opts.baseline_rev:
-        with tempfile.TemporaryDirectory() as folder:
-            results["baseline"] = dict(measure(node, opts.seconds, sources_at(opts.baseline_rev, Path(folder), NODE_SOURCES),
-                                               opts.estimators), rev=opts.baseline_rev)
+        with baseline_env(opts.baseline_rev, NODE_SOURCES) as env:
+            results["baseline"] = dict(measure(node, opts.seconds, env, opts.estimators), rev=opts.baseline_rev)
     results["ours"] = measure(node, opts.seconds, None, opts.estimators)
     if opts.baseline_rev:
         base, ours = results["baseline"], results["ours"]

@@ -3,6 +3,9 @@ import json
 import os
 import platform
 import subprocess
+import sys
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -34,3 +37,18 @@ def sources_at(rev: str, folder: Path, names: tuple[str, ...]) -> dict:
     subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
     paths = [str(Path(folder) / name) for name in names] + [os.environ.get("PYTHONPATH", "")]
     return dict(os.environ, PYTHONPATH=os.pathsep.join(paths))
+
+
+@contextmanager
+def baseline_env(rev: str, names: tuple[str, ...] = ("src",)):
+    """sources_at(rev, names) in a temporary folder, removed on exit."""
+    with tempfile.TemporaryDirectory() as folder:
+        yield sources_at(rev, Path(folder), names)
+
+
+def child_json(script: str, args: tuple[str, ...] = (), env: dict | None = None):
+    """What `python script --child args` prints as JSON, run in env (default: this process's):
+    a benchmark times its baseline's code, and its own beside it, in fresh processes."""
+    child = subprocess.run([sys.executable, str(script), "--child", *args], env=env, check=True,
+                           capture_output=True, text=True)
+    return json.loads(child.stdout)
