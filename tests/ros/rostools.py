@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import tempfile
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -29,15 +30,40 @@ def executable(package: str, name: str) -> Path:
     return Path(get_package_prefix(package)) / "lib" / package / name
 
 
-def spawn(package: str, name: str, *ros_args: str, args: tuple = (), **popen) -> subprocess.Popen:
+class Spawned(subprocess.Popen):
+    """A process whose stdout and stderr go to temporary files, read back as text by communicate().
+
+    Not pipes: a node that logs more than a pipe holds (64 KiB) while nobody reads it blocks in
+    write(), its executor with it (the 10-minute soak's estimators, warning once a second, froze
+    after four to five minutes and published nothing more)."""
+
+    def __init__(self, cmd: list[str], **popen):
+        self._outputs = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
+        super().__init__(cmd, stdout=self._outputs[0], stderr=self._outputs[1], text=True, **popen)
+
+    def communicate(self, input=None, timeout=None) -> tuple[str, str]:
+        """Wait for the exit (TimeoutExpired after timeout s, as Popen's); (stdout, stderr)."""
+        self.wait(timeout)
+        texts = []
+        for output in self._outputs:
+            output.seek(0)
+            texts.append(output.read())
+        return texts[0], texts[1]
+
+
+def start(cmd: list[str], **popen) -> Spawned:
+    """Start a command in this environment, output captured as text, reaped after the test (SPAWNED)."""
+    proc = Spawned(cmd, env=dict(os.environ), **popen)
+    SPAWNED.append(proc)
+    return proc
+
+
+def spawn(package: str, name: str, *ros_args: str, args: tuple = (), **popen) -> Spawned:
     """Start an installed executable with --ros-args ros_args; output captured as text."""
     cmd = [str(executable(package, name)), *args]
     if ros_args:
         cmd += ["--ros-args", *ros_args]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ), **popen)
-    SPAWNED.append(proc)
-    return proc
+    return start(cmd, **popen)
 
 
 def reap_spawned() -> None:

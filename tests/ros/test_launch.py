@@ -23,7 +23,7 @@ import rclpy  # noqa: E402
 from ament_index_python.packages import get_package_share_directory  # noqa: E402
 
 import launch_stubs  # noqa: E402
-from rostools import SPAWNED, executable, ros_context, stop  # noqa: E402
+from rostools import executable, ros_context, start, stop  # noqa: E402
 from tti_bringup import launch_table  # noqa: E402
 from tti_bringup.pipeline import DRAIN_S, REAL_TIME_ESTIMATORS, default_scenario_file, node_specs  # noqa: E402
 from tti_core.physics.scenario import load_scenario  # noqa: E402
@@ -171,9 +171,7 @@ def run_as_launch(nodes, tmp_path: Path, ending: str, timeout_s: float = 240.0) 
     for ns, node in nodes:
         cmd = launch_stubs.command_line(ns, node, str(executable(node.package, node.executable)),
                                         launch_params_file(tmp_path, ns, node))
-        procs[node.name] = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                            env=dict(os.environ))
-        SPAWNED.append(procs[node.name])
+        procs[node.name] = start(cmd)
     try:
         procs[ending].wait(timeout=timeout_s)
     except subprocess.TimeoutExpired:

@@ -108,7 +108,10 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         assert spin_for(60, lambda: procs["uv_imager"].poll() is not None)
         # the last window, and the count on /diagnostics
         spin_for(20, lambda: max(windows, default=-1) == N_FRAMES - 1 and missed_live[0] > 0)
-        assert max(windows) == N_FRAMES - 1, f"windows ended at frame {max(windows)}"
+        if max(windows) != N_FRAMES - 1:  # what the ring node and the imager said, to tell why
+            said = {name: stop(procs[name], signal.SIGINT)[2][-2000:] for name in ("aoa_rings", "uv_imager")}
+            pytest.fail(f"windows ended at frame {max(windows)}; /diagnostics counted {missed_live[0]} "
+                        f"frames missed; stderr: {said}")
         # every_window queues the resumed burst, so the worker may finish it seconds after the last
         # window (on the compat lane at load, not within 2 s): wait for a valid estimate past the gap,
         # then for the next /diagnostics
