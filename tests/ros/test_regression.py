@@ -20,7 +20,7 @@ from pipeline_tools import close, make_node  # noqa: E402
 from rostools import ros_context, spin_until  # noqa: E402
 from tti_bringup.pipeline import ESTIMATORS, REAL_TIME_ESTIMATORS, every_window  # noqa: E402
 from tti_bringup.play import Player  # noqa: E402
-from tti_bringup.reference_bags import ESTIMATE_TOPICS, recorded  # noqa: E402
+from tti_bringup.reference_bags import recorded  # noqa: E402
 from tti_bringup.regression import SIGMA_FRACTION, differences  # noqa: E402
 from tti_estimator.aoa_rings import AoaRingsNode  # noqa: E402
 from tti_estimator.curve_fit import CurveFitNode  # noqa: E402
@@ -29,30 +29,39 @@ from tti_estimator.tracker import TrackerNode  # noqa: E402
 from tti_estimator.param_match import ParamMatchNode  # noqa: E402
 from tti_msgs.msg import TtiConfidence, TtiEstimate  # noqa: E402
 from tti_ros.conversions import stamp_to_ns  # noqa: E402
+from tti_ros.topics import estimator_topics, resolve  # noqa: E402
 
 pytestmark = pytest.mark.ros
 BAGS = Path(__file__).resolve().parents[2] / "bags"
 
 
-def estimator_nodes(ctx):
+def estimator_nodes(ctx, families):
     """The estimators of the reference pipeline (the runner's table: names, methods, remaps)."""
     classes = {"param_match": ParamMatchNode, "curve_fit": CurveFitNode, "fusion": FusionNode, "tracker": TrackerNode}
-    specs = [every_window(ESTIMATORS[family]) for family in REAL_TIME_ESTIMATORS]  # a replay: every window
+    specs = [every_window(ESTIMATORS[family]) for family in families]  # a replay: every window
     return [classes[spec.executable](context=ctx, cli_args=spec.ros_args()) for spec in specs]
 
 
-def replay(bag, topics, with_rings_node):
-    """Play topics of bag through the nodes; return (topic, stamp) -> message of every estimate."""
+def recorded_of(bag, families) -> dict:
+    """The recorded estimates of bag on the families' topics."""
+    mine = {resolve(t) for t in estimator_topics(families)}
+    return {key: m for key, m in recorded(bag).items() if key[0] in mine}
+
+
+def replay(bag, topics, with_rings_node, families=REAL_TIME_ESTIMATORS):
+    """Play topics of bag through the families' nodes; return (topic, stamp) -> message of each
+    of their estimates."""
     got = {}
-    expected = len(recorded(bag))
+    expected = len(recorded_of(bag, families))
+    estimate_topics = [resolve(t) for t in estimator_topics(families)]
     with ros_context() as ctx:
         probe = rclpy.create_node("collector", context=ctx)
-        for topic in ESTIMATE_TOPICS:
+        for topic in estimate_topics:
             cls = TtiEstimate if topic.endswith("/estimate") else TtiConfidence
             probe.create_subscription(cls, topic, lambda m, t=topic: got.__setitem__((t, stamp_to_ns(m.header.stamp)), m),
                                       1000)
-        nodes = [probe] + estimator_nodes(ctx) + ([make_node(AoaRingsNode, ctx)] if with_rings_node else [])
-        assert spin_until(lambda: all(probe.count_publishers(t) for t in ESTIMATE_TOPICS), nodes)
+        nodes = [probe] + estimator_nodes(ctx, families) + ([make_node(AoaRingsNode, ctx)] if with_rings_node else [])
+        assert spin_until(lambda: all(probe.count_publishers(t) for t in estimate_topics), nodes)
         player = make_node(Player, ctx, bag=str(bag), topics=topics, fast=True, start_delay_s=0.5)
         nodes.append(player)
         assert spin_until(lambda: player.finished, nodes, timeout_s=300)
@@ -79,7 +88,9 @@ def test_replay_reproduces_every_recorded_estimate(name):
 def test_a_perturbed_estimator_fails_the_regression(monkeypatch):
     """A bias of a tenth of each estimate's own standard error (5 x the tolerance) is caught in
     the perturbed estimator (param_match/poisson, on the executor's thread: a worker process's
-    estimator cannot be patched from here), and only there."""
+    estimator cannot be patched from here), in every valid estimate with a finite error and in
+    no other field. Only its node replays (the bag's other estimators do not read its topics;
+    that they reproduce unperturbed is the test above's): 1.5 s, against 68 s for the whole pipeline."""
     from tti_core.estimators.param_match.dispatch import MATCHERS
     original = MATCHERS["param_match/poisson"]
 
@@ -89,11 +100,12 @@ def test_a_perturbed_estimator_fails_the_regression(monkeypatch):
 
     monkeypatch.setitem(MATCHERS, "param_match/poisson", biased)
     bag = BAGS / "ring_level"
-    want = recorded(bag)
-    diffs = differences(want, replay(bag, *CASES["ring_level"]))
-    topic = "/tti/param_match_presets/estimate"
+    family = "param_match_presets"
+    want = recorded_of(bag, [family])
+    diffs = differences(want, replay(bag, *CASES["ring_level"], families=[family]))
+    topic = f"/tti/{family}/estimate"
     shifted = [k for k, m in want.items() if k[0] == topic and m.valid
-               and math.isfinite(want[("/tti/param_match_presets/confidence", k[1])].standard_error_s)]
+               and math.isfinite(want[(f"/tti/{family}/confidence", k[1])].standard_error_s)]
     assert len(shifted) >= 20
     assert len(diffs) == len(shifted) and all(d.startswith(topic) and "tti_s" in d for d in diffs)
 
