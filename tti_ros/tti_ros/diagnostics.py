@@ -59,9 +59,13 @@ class Diagnostics:
         now = time.monotonic()
         if now - self._last_logged.get(kind, -1e9) >= self._log_period_s:
             self._last_logged[kind] = now
-            log = self._node.get_logger().error if level >= ERROR else self._node.get_logger().warning
             repeats = self.counters[kind]
-            log(f"{message}" + (f" ({repeats} so far)" if repeats > 1 else ""))
+            text = f"{message}" + (f" ({repeats} so far)" if repeats > 1 else "")
+            # one call site per severity: rclpy refuses a second severity from the same line
+            if level >= ERROR:
+                self._node.get_logger().error(text)
+            else:
+                self._node.get_logger().warning(text)
         if worse or self.counters[kind] == count:  # a worse level, or a kind of problem not seen before
             self.publish()
 
