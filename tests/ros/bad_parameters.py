@@ -56,7 +56,8 @@ ring_radii_deg:=[2.5,14.0,45.0,60.0] ring_radii_deg:=[2.5,14.0] ring_radii_deg:=
 ring_radii_deg:=[-1.0,14.0,45.0] ring_radii_deg:=[2.5,14.0,181.0] ring_radii_deg:=[2.5,14.0,14.0]
 ring_radii_deg:=[2.5,14.0,.nan] ring_radii_deg:=abc ring_radii_deg:=5.0 ring_radii_deg:=[1,2,3]
 window_radius_deg:=0.0 window_radius_deg:=-1.0 window_radius_deg:=181.0 window_radius_deg:=.nan window_radius_deg:=10
-frames_per_bin:=0 frames_per_bin:=1001 frames_per_bin:=2.5 aoa_frames:=0 aoa_frames:=1001 qos_reliability:=x""".split())
+frames_per_bin:=0 frames_per_bin:=1001 frames_per_bin:=2.5 aoa_frames:=0 aoa_frames:=1001 qos_reliability:=x
+frame_silence_s:=-1.0 frame_silence_s:=601.0 frame_silence_s:=.nan frame_silence_s:=abc""".split())
 
 PARAM_MATCH = _p("param_match", *"""\
 method:= method:=nope method:=5 method:=Poisson window_length:=19 window_length:=21 window_length:=0

@@ -11,7 +11,9 @@ by kind on /diagnostics and logged once a second per kind, and the bin they fall
 frame with no source goes out as STATUS_NO_SOURCE. Frames that
 never arrived (a gap in frame_index: the link lost them while this node lagged) are counted on
 /diagnostics as `frames_missed`, so that /diagnostics and a bag recording it account for every
-frame: none is lost silently.
+frame: none is lost silently. A frame link that goes deaf while its publisher is there (Fast
+DDS's shared-memory transport after a stall: tti_ros.link_watch) rebuilds the node, once per
+silence, on a new DDS participant; the frames lost meanwhile are counted as any gap.
 
     ros2 run tti_estimator aoa_rings --ros-args -p ring_radii_deg:=[2.5,14.0,45.0]
 """
@@ -26,6 +28,7 @@ from tti_msgs.msg import RingSums, UvFrame
 from tti_ros import qos, topics
 from tti_ros.conversions import BadMessage, RingBin, msg_to_frame, ring_bin_to_msg, stamp_to_ns
 from tti_ros.diagnostics import Diagnostics
+from tti_ros.link_watch import LinkWatch
 from tti_ros.node_main import run
 from tti_ros.parameters import Param, declare_parameters
 
@@ -48,19 +51,30 @@ PARAMS = [
     Param("aoa_frames", 10, "consecutive frames summed for the AOA estimate (1: each frame alone, as the "
           "thesis; see tti_core.streams.ring_stream)", "frames", low=1, high=1000),
     Param("qos_reliability", "reliable", "reliability of the uv/frame subscription", choices=tuple(qos.RELIABILITY)),
+    Param("frame_silence_s", 5.0, "in a process of its own, rebuild the node on a new DDS participant when "
+          "uv/frame has a publisher and no frame came for this long of the node's running time "
+          "(tti_ros.link_watch; 0: never)", "s",
+          low=0.0, high=600.0),
 ]
 
 
 class AoaRingsNode(Node):
     """Frames in; per-frame window sums and 10-frame ring bins out."""
 
-    def __init__(self, **node_kwargs):
+    def __init__(self, carried: dict | None = None, **node_kwargs):
+        """carried: where a rebuilt node (tti_ros.link_watch) finds its predecessor's last frame and
+        counters, so that frames lost across the rebuild are counted like any gap; None (a node
+        in a process of several) for no watch."""
         super().__init__("aoa_rings", **node_kwargs)
         self.p = declare_parameters(self, PARAMS)
         self.diag = Diagnostics(self)
         self.integrator = RingIntegrator(tuple(self.p.ring_radii_deg), self.p.window_radius_deg,
                                          self.p.frames_per_bin, self.p.aoa_frames)
+        self._carried = carried
         self._last = None  # (frame_index, stamp_ns) of the last frame
+        if carried:
+            self._last = carried["last"]
+            self.diag.counters.update(carried["counters"])
         frame_qos = qos.profile("frames", self.p.qos_reliability)
         self.window_pub = self.create_publisher(RingSums, topics.WINDOW, qos.profile("sums"),
                                                 event_callbacks=self.diag.publisher_events(topics.WINDOW))
@@ -68,11 +82,23 @@ class AoaRingsNode(Node):
                                                event_callbacks=self.diag.publisher_events(topics.RINGS))
         self.frame_sub = self.create_subscription(UvFrame, topics.FRAME, self._on_frame, frame_qos,
                                                   event_callbacks=self.diag.subscription_events(topics.FRAME))
+        # only a node of its own process (main) is rebuilt: in a process of several nodes the
+        # frames come in-process, and a rebuild would make every node again
+        silence_s = self.p.frame_silence_s
+        watch = silence_s > 0 and carried is not None
+        self.link = LinkWatch(self, self.diag, topics.FRAME, silence_s) if watch else None
         self.get_logger().info(f"rings {tuple(self.p.ring_radii_deg)} deg, window {self.p.window_radius_deg:g} deg, "
                                f"bins of {self.p.frames_per_bin} frames, AOA over {self.p.aoa_frames} frames; "
                                f"{self.frame_sub.topic_name} {qos.describe(frame_qos)}")
 
+    def destroy_node(self) -> None:
+        if self._carried is not None:
+            self._carried.update(last=self._last, counters=dict(self.diag.counters))
+        super().destroy_node()
+
     def _on_frame(self, msg: UvFrame) -> None:
+        if self.link is not None:
+            self.link.arrived()
         try:
             counts = msg_to_frame(msg)
         except BadMessage as err:
@@ -114,7 +140,8 @@ class AoaRingsNode(Node):
 
 
 def main(args=None) -> int:
-    return run(AoaRingsNode, args, executor="events")  # 100 callbacks a second: the C++ executor
+    carried: dict = {}  # across rebuilds on a new participant (tti_ros.link_watch)
+    return run(lambda: AoaRingsNode(carried=carried), args, executor="events")  # 100 callbacks a second: the C++ executor
 
 
 if __name__ == "__main__":

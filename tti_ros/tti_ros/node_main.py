@@ -68,7 +68,7 @@ def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: f
         executor.add_node(node)
     finishing = [n for n in nodes if hasattr(n, "finished")]
     drain_until = None
-    while rclpy.ok() and not stop.is_set():
+    while rclpy.ok() and not stop.is_set() and not any(getattr(n, "relink", False) for n in nodes):
         if not (finishing and all(n.finished for n in finishing)) or any(getattr(n, "busy", False) for n in nodes):
             drain_until = None
         elif drain_until is None:
@@ -142,7 +142,8 @@ def _init(args: list[str] | None) -> None:
 def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None = None, drain_s: float = 0.0,
         executor: str = "single_threaded") -> int:
     """Create the node(s) with make_nodes() and spin them on the named executor (EXECUTORS) until
-    a stop; return the exit code."""
+    a stop; return the exit code. A node that sets its `relink` attribute (tti_ros.link_watch)
+    ends the spin, and the nodes are destroyed and made again on a new rclpy context."""
     _stop.clear()
     previous = {sig: signal.signal(sig, _on_stop_signal) for sig in STOP_SIGNALS}
     try:
@@ -153,9 +154,18 @@ def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None 
     code = 0
     try:
         _init(args)
-        made = make_nodes()
-        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-        spin_until_finished(nodes, _stop, drain_s, executor)
+        while True:
+            made = make_nodes()
+            nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+            spin_until_finished(nodes, _stop, drain_s, executor)
+            if _stop.is_set() or not any(getattr(n, "relink", False) for n in nodes):
+                break
+            # a node asked for a new DDS participant (tti_ros.link_watch): the same nodes, made again
+            for node in reversed(nodes):
+                node.destroy_node()
+            nodes = []
+            rclpy.try_shutdown()
+            _init(args)
     except ParameterError as err:
         print(f"[ERROR] {' '.join(str(err).split())}", file=sys.stderr)  # one line, whatever the reason holds
         code = 2
