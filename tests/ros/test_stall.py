@@ -62,7 +62,9 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         # the worker is free) skips the burst of windows a resumed ring node sends (4.3 s of data once,
         # on the compat lane at load)
         "param_match": spawn("tti_estimator", "param_match", "-p", "every_window:=true"),
-        "aoa_rings": spawn("tti_estimator", "aoa_rings"),
+        # the link watch: a reader left deaf by the shared-memory transport after the stall is
+        # rebuilt, the frames lost meanwhile counted (tti_ros.link_watch; about one stall in 100)
+        "aoa_rings": spawn("tti_estimator", "aoa_rings", "-p", "frame_silence_s:=5.0"),
     }
     windows, estimates, invalid_estimates, missed_live, reporting, sent = {}, [], [], [0], set(), [-1]
 

@@ -17,3 +17,7 @@
     aoa_frames: 10
     # reliability of the uv/frame subscription; one of: reliable, best_effort
     qos_reliability: 'reliable'
+    # in a process of its own, rebuild the node on a new DDS participant when uv/frame has a
+    # publisher and no frame came for this long of the node's running time (tti_ros.link_watch; 0:
+    # never) [s]; [0, 600]
+    frame_silence_s: 0.0

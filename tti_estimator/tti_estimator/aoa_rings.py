@@ -51,7 +51,7 @@ PARAMS = [
     Param("aoa_frames", 10, "consecutive frames summed for the AOA estimate (1: each frame alone, as the "
           "thesis; see tti_core.streams.ring_stream)", "frames", low=1, high=1000),
     Param("qos_reliability", "reliable", "reliability of the uv/frame subscription", choices=tuple(qos.RELIABILITY)),
-    Param("frame_silence_s", 5.0, "in a process of its own, rebuild the node on a new DDS participant when "
+    Param("frame_silence_s", 0.0, "in a process of its own, rebuild the node on a new DDS participant when "
           "uv/frame has a publisher and no frame came for this long of the node's running time "
           "(tti_ros.link_watch; 0: never)", "s",
           low=0.0, high=600.0),
