@@ -114,6 +114,14 @@ def ros_context():
         context.try_shutdown()
 
 
+def spin_for(executor, seconds: float, until=lambda: False) -> bool:
+    """Spin executor for up to seconds, stopping early once until() is true; return until()."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and not until():
+        executor.spin_once(timeout_sec=0.05)
+    return bool(until())
+
+
 def spin_until(predicate, nodes, timeout_s: float = TIMEOUT_S, context=None) -> bool:
     """Spin the nodes until predicate() is true or the timeout passes; return predicate()."""
     executor = SingleThreadedExecutor(context=context or nodes[0].context)

@@ -3,9 +3,9 @@ nothing, rebuilds itself on a new DDS participant once, counts it (`link_silent`
 with one log line, and takes frames again; the frames lost meanwhile are counted as missed, as
 any gap is.
 
-The deafness itself (Fast DDS's shared-memory transport after the reader stalled) is a race: it
-struck after the 13th and the 27th 3 s stall of two probe runs. A publisher that goes quiet gives
-the reader the same silence, deterministically.
+The deafness itself (Fast DDS's shared-memory transport after the reader stalled) is a race: about
+one 3 s stall in 100 in a probe. A publisher that goes quiet gives the reader the same silence,
+deterministically.
 """
 import signal
 import time
@@ -17,7 +17,7 @@ import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
-from rostools import ros_context, spawn, stop  # noqa: E402
+from rostools import ros_context, spawn, spin_for, stop  # noqa: E402
 from tti_core.physics.scenario import Scenario  # noqa: E402
 from tti_core.physics.simulation import Simulation  # noqa: E402
 from tti_msgs.msg import RingSums, UvFrame  # noqa: E402
@@ -52,18 +52,15 @@ def test_a_silent_link_rebuilds_the_node_once_and_frames_flow_again():
         probe.create_subscription(RingSums, "/uv/window", lambda m: windows.append(m.last_frame_index), 1000)
         probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
 
-        def spin_for(seconds, until):
-            end = time.monotonic() + seconds
-            while time.monotonic() < end and not until():
-                executor.spin_once(timeout_sec=0.05)
-            return until()
+        def spin(seconds, until):
+            return spin_for(executor, seconds, until)
 
-        assert spin_for(30, lambda: pub.get_subscription_count() >= 1 and probe.count_publishers("/uv/window"))
+        assert spin(30, lambda: pub.get_subscription_count() >= 1 and probe.count_publishers("/uv/window"))
         for k in range(10):
             pub.publish(frame(k))
-        assert spin_for(15, lambda: len(windows) == 10), f"windows before the silence: {windows}"
+        assert spin(15, lambda: len(windows) == 10), f"windows before the silence: {windows}"
         # the publisher stays, silent: the watch trips after SILENCE_S of the node's running time
-        assert spin_for(15, lambda: status.get("link_silent") == "1"), f"no link_silent on /diagnostics: {status}"
+        assert spin(15, lambda: status.get("link_silent") == "1"), f"no link_silent on /diagnostics: {status}"
         # frames again, one every 50 ms, until the rebuilt node's windows come back and its
         # /diagnostics count the gap (fed all along: a second silence would trip the watch again)
         k = 20
@@ -74,7 +71,7 @@ def test_a_silent_link_rebuilds_the_node_once_and_frames_flow_again():
             while time.monotonic() < end and not until():
                 pub.publish(frame(k))
                 k += 1
-                spin_for(0.05, until)
+                spin(0.05, until)
             return until()
 
         if not fed_until(20, lambda: windows[-1] >= 20):

@@ -42,9 +42,14 @@ def estimator_nodes(ctx, families):
     return [classes[spec.executable](context=ctx, cli_args=spec.ros_args()) for spec in specs]
 
 
+def estimate_topics_of(families) -> list[str]:
+    """The absolute estimate and confidence topics of the families."""
+    return [resolve(t) for t in estimator_topics(families)]
+
+
 def recorded_of(bag, families) -> dict:
     """The recorded estimates of bag on the families' topics."""
-    mine = {resolve(t) for t in estimator_topics(families)}
+    mine = set(estimate_topics_of(families))
     return {key: m for key, m in recorded(bag).items() if key[0] in mine}
 
 
@@ -53,7 +58,7 @@ def replay(bag, topics, with_rings_node, families=REAL_TIME_ESTIMATORS):
     of their estimates."""
     got = {}
     expected = len(recorded_of(bag, families))
-    estimate_topics = [resolve(t) for t in estimator_topics(families)]
+    estimate_topics = estimate_topics_of(families)
     with ros_context() as ctx:
         probe = rclpy.create_node("collector", context=ctx)
         for topic in estimate_topics:

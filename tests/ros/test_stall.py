@@ -16,7 +16,6 @@ a benchmark). Afterwards:
   frames) and a bin after the first frame past it, in stamp time, so a busy machine cannot fail it.
 """
 import signal
-import time
 
 import pytest
 
@@ -26,7 +25,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
-from rostools import ros_context, spawn, stop  # noqa: E402
+from rostools import ros_context, spawn, spin_for, stop  # noqa: E402
 from tti_ros.bagio import read_bag  # noqa: E402
 from tti_msgs.msg import EngagementTruth, RingSums, TtiEstimate  # noqa: E402
 from tti_ros.conversions import stamp_to_ns  # noqa: E402
@@ -89,27 +88,24 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         # the imager's progress while the ring node is stopped: its truth carries each frame's index
         node.create_subscription(EngagementTruth, "/tti/truth", lambda m: sent.__setitem__(0, m.frame_index), 300)
 
-        def spin_for(seconds, until=lambda: False):
-            end = time.monotonic() + seconds
-            while time.monotonic() < end and not until():
-                executor.spin_once(timeout_sec=0.05)
-            return until()
+        def spin(seconds, until=lambda: False):
+            return spin_for(executor, seconds, until)
 
         # param_match reports on /diagnostics once its canonical set is loaded (built on a first run)
-        assert spin_for(240, lambda: node.count_subscribers("/uv/frame") >= 1 and
+        assert spin(240, lambda: node.count_subscribers("/uv/frame") >= 1 and
                         node.count_subscribers("/uv/window") >= 2 and {"param_match", "aoa_rings"} <= reporting)
         procs["uv_imager"] = spawn("tti_sensor_sim", "uv_imager", "-p", "intensity_mw_sr:=500.0",
                                    "-p", "velocity_mps:=300.0", "-p", "start_range_m:=4500.0",
                                    "-p", f"duration_s:={N_FRAMES / 100 - 0.005}", "-p", "n_pixels:=128",
                                    "-p", "wait_for_subscribers:=1", "-p", "start_delay_s:=1.0")
-        assert spin_for(60, lambda: len(windows) >= 250), "the pipeline never got going"
+        assert spin(60, lambda: len(windows) >= 250), "the pipeline never got going"
         procs["aoa_rings"].send_signal(signal.SIGSTOP)
         stopped_at = sent[0]
-        spin_for(STALL_MAX_S, lambda: sent[0] - stopped_at >= STALL_FRAMES)
+        spin(STALL_MAX_S, lambda: sent[0] - stopped_at >= STALL_FRAMES)
         procs["aoa_rings"].send_signal(signal.SIGCONT)
-        assert spin_for(60, lambda: procs["uv_imager"].poll() is not None)
+        assert spin(60, lambda: procs["uv_imager"].poll() is not None)
         # the last window, and the count on /diagnostics
-        spin_for(20, lambda: max(windows, default=-1) == N_FRAMES - 1 and missed_live[0] > 0)
+        spin(20, lambda: max(windows, default=-1) == N_FRAMES - 1 and missed_live[0] > 0)
         if max(windows) != N_FRAMES - 1:  # what the ring node and the imager said, to tell why
             said = {name: stop(procs[name], signal.SIGINT)[2][-2000:] for name in ("aoa_rings", "uv_imager")}
             pytest.fail(f"windows ended at frame {max(windows)}; /diagnostics counted {missed_live[0]} "
@@ -117,8 +113,8 @@ def test_a_stalled_ring_node_loses_frames_counted_and_recovers(tmp_path):
         # every_window queues the resumed burst, so the worker may finish it seconds after the last
         # window (on the compat lane at load, not within 2 s): wait for a valid estimate past the gap,
         # then for the next /diagnostics
-        spin_for(60, lambda: any(t >= resumed_stamp_ns(windows) for t, _, _ in estimates))
-        spin_for(2.0)
+        spin(60, lambda: any(t >= resumed_stamp_ns(windows) for t, _, _ in estimates))
+        spin(2.0)
         executor.shutdown()
         node.destroy_node()
     codes = {name: stop(proc, signal.SIGINT)[0] for name, proc in procs.items()}
