@@ -55,6 +55,11 @@ EXECUTORS = {"single_threaded": SingleThreadedExecutor, "events": EventsExecutor
 FLUSH_TIMEOUT_S = 10.0
 
 
+def relink_asked(nodes: Sequence[Node]) -> bool:
+    """Whether a node asked to be made again on a new DDS participant (tti_ros.link_watch)."""
+    return any(getattr(n, "relink", False) for n in nodes)
+
+
 def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: float = 0.0,
                         executor: str = "single_threaded") -> None:
     """Spin the nodes in one executor until stop is set, rclpy shuts down, or all finishing nodes
@@ -68,7 +73,7 @@ def spin_until_finished(nodes: Sequence[Node], stop: threading.Event, drain_s: f
         executor.add_node(node)
     finishing = [n for n in nodes if hasattr(n, "finished")]
     drain_until = None
-    while rclpy.ok() and not stop.is_set() and not any(getattr(n, "relink", False) for n in nodes):
+    while rclpy.ok() and not stop.is_set() and not relink_asked(nodes):
         if not (finishing and all(n.finished for n in finishing)) or any(getattr(n, "busy", False) for n in nodes):
             drain_until = None
         elif drain_until is None:
@@ -158,7 +163,7 @@ def run(make_nodes: Callable[[], Node | Sequence[Node]], args: list[str] | None 
             made = make_nodes()
             nodes = list(made) if isinstance(made, (list, tuple)) else [made]
             spin_until_finished(nodes, _stop, drain_s, executor)
-            if _stop.is_set() or not any(getattr(n, "relink", False) for n in nodes):
+            if _stop.is_set() or not relink_asked(nodes):
                 break
             # a node asked for a new DDS participant (tti_ros.link_watch): the same nodes, made again
             for node in reversed(nodes):
