@@ -7,8 +7,8 @@ import pytest
 from tti_core.physics.atmosphere import Atmosphere
 from tti_core.physics.engagement import Engagement
 from tti_core.physics.imager import Imager
-from tti_core.streams.rings import BACKGROUND_ANNULUS_PITCHES, CENTROID_RADIUS_PITCHES, RingGeometry, _median, \
-    check_radii, estimate_aoa
+from tti_core.streams.rings import ANCHOR_MARGIN_PITCHES, BACKGROUND_ANNULUS_PITCHES, CENTROID_RADIUS_PITCHES, \
+    RingGeometry, _median, check_radii, estimate_aoa
 from tti_core.physics.sensor import SensorArray, unit_from_az_el
 
 CLEAR = Atmosphere(10.0, 50.0, "maritime")
@@ -69,6 +69,13 @@ def random_directions(rng, n):
     return list(units / np.linalg.norm(units, axis=1, keepdims=True)) + corners
 
 
+def edge_anchor(sensor, aoa):
+    """The pixel farthest from aoa whose cached set still serves it (within its anchor margin)."""
+    cosines = sensor.flat_unit_vectors @ aoa
+    served = np.flatnonzero(cosines >= np.cos(ANCHOR_MARGIN_PITCHES * sensor.pitch_rad))
+    return int(served[np.argmin(cosines[served])])
+
+
 @pytest.mark.parametrize("n_pixels, radii_deg, window_deg", [
     (8, (2.5, 14.0, 45.0), 10.0), (13, (5.0, 30.0), 20.0), (100, (2.5, 14.0, 45.0), 10.0),
     (64, (10.0, 90.0, 170.0), 175.0)])
@@ -86,7 +93,9 @@ def test_ring_sums_from_the_pixels_in_reach_equal_those_over_every_pixel(n_pixel
         pixels = [np.count_nonzero(ring == i) for i in range(geometry.n_rings)]
         near = int(sensor.flat_index(aoa))
         far = int(sensor.flat_index(-aoa))
-        for anchor in (None, near, far, near):  # no anchor, its cache filled, a far one, the cache reused
+        edge = edge_anchor(sensor, aoa)
+        # no anchor, its cache filled, a far one, the cache reused, one near the edge of its margin
+        for anchor in (None, near, far, near, edge):
             result = geometry.ring_sums(counts, aoa, anchor=anchor)
             assert list(result.sums) == expected and list(result.pixels) == pixels
             assert result.window_sum == flat[window].sum() and result.window_pixels == np.count_nonzero(window)

@@ -39,6 +39,9 @@ ANCHOR_CACHE = 16
 #: An anchor's pixels serve every AOA this close to its centre [centre pixel pitches]: beyond the
 #: centroid's CENTROID_RADIUS_PITCHES, so an AOA always falls within reach of its own peak pixel.
 ANCHOR_MARGIN_PITCHES = 2.0
+#: Slack on the angle bounds of an anchor's bands [rad]: far above the rounding of an angle
+#: from arctan2 (1e-15), far below a pixel (1e-2).
+BAND_SLACK_RAD = 1e-9
 
 
 class PixelTiles:
@@ -129,13 +132,34 @@ def _neighbourhood(sensor: SensorArray, peak: int) -> tuple[np.ndarray, np.ndarr
     return local[(cosines <= inner) & (cosines > outer)], near, units[near]
 
 
+@dataclass(frozen=True)
+class _Reach:
+    """Pixels that may lie in a disc about an AOA (flat `index`) and, per disc radius, the range
+    [start, stop) of them to test, with their unit vectors (3, stop - start): every pixel before
+    start is in the disc and none from stop on. Only the bands' unit vectors are kept: a frame
+    reads them with the pixels, and what it reads stays in the cache."""
+
+    index: np.ndarray
+    bands: tuple[tuple[int, int], ...]
+    band_xyz: tuple[np.ndarray, ...]
+
+
 @lru_cache(maxsize=ANCHOR_CACHE)
-def _pixels_near(sensor: SensorArray, anchor: int, reach_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """(flat indices, (3, n) unit vectors) of the pixels within reach_rad of an anchor pixel."""
+def _reach_of_anchor(sensor: SensorArray, anchor: int, radii_rad: tuple[float, ...], margin_rad: float) -> _Reach:
+    """The pixels within max(radii_rad) + margin_rad of an anchor pixel, in order of their angle from
+    it, for any AOA within margin_rad of the anchor: a pixel closer to the anchor than r - margin
+    is within r of the AOA, one farther than r + margin is not (the triangle inequality), so only
+    the band between needs its cosine (BAND_SLACK_RAD covers the rounding of the angles)."""
     units = sensor.flat_unit_vectors
-    index = pixel_tiles(sensor).within(units[anchor], reach_rad)
-    index = index[units[index] @ units[anchor] >= np.cos(min(reach_rad + TILE_SLACK_RAD, np.pi))]
-    return index, np.ascontiguousarray(units[index].T)
+    centre = units[anchor]
+    index = pixel_tiles(sensor).within(centre, max(radii_rad) + margin_rad)
+    angle = np.arctan2(np.linalg.norm(np.cross(units[index], centre), axis=1), units[index] @ centre)
+    order = np.argsort(angle, kind="stable")
+    index, angle = index[order], angle[order]
+    bands = tuple((int(np.searchsorted(angle, r - margin_rad - BAND_SLACK_RAD, side="left")),
+                   int(np.searchsorted(angle, r + margin_rad + BAND_SLACK_RAD, side="right"))) for r in radii_rad)
+    index = index[:max(stop for _, stop in bands)]  # none beyond can be in a disc
+    return _Reach(index, bands, tuple(np.ascontiguousarray(units[index[a:b]].T) for a, b in bands))
 
 
 def _median(values: np.ndarray) -> float:
@@ -199,6 +223,10 @@ class RingGeometry:
         self._cos_outer_ascending = np.cos(np.radians(self.radii_deg))[::-1].copy()
         self._cos_window = np.cos(np.radians(self.window_radius_deg))
         self._reach_rad = np.radians(max(self.radii_deg[-1], self.window_radius_deg))
+        # the discs ring_sums counts: [0, r_i) for each ring's outer radius, then the window
+        self._disc_radii_rad = tuple(float(r) for r in np.radians(self.radii_deg + (self.window_radius_deg,)))
+        self._cos_discs = tuple(self._cos_outer_ascending[::-1]) + (self._cos_window,)
+        self._widest_disc = int(np.argmax(self._disc_radii_rad))
         self._anchor_margin_rad = ANCHOR_MARGIN_PITCHES * sensor.pitch_rad
 
     @property
@@ -223,15 +251,17 @@ class RingGeometry:
         """Ring of each cosine: n_rings minus the outer-radius thresholds below it (n_rings: outside)."""
         return self.n_rings - np.searchsorted(self._cos_outer_ascending, cosines, side="left")
 
-    def _pixels_within_reach(self, unit: np.ndarray, anchor: int | None) -> tuple[np.ndarray, np.ndarray]:
-        """(flat indices, (3, n) unit vectors) of pixels including every one within the widest radius
-        of unit: the anchor pixel's cached set when unit is within its margin, else unit's own."""
+    def _reach(self, unit: np.ndarray, anchor: int | None) -> _Reach:
+        """The pixels that may lie in a ring or the window about unit: the anchor pixel's cached
+        set, in bands, when unit is within its margin; else those of unit's tiles, all to test."""
         units = self.sensor.flat_unit_vectors
         if anchor is None or units[anchor] @ unit < np.cos(self._anchor_margin_rad):
             tiles = pixel_tiles(self.sensor)
             at = tiles.positions_within(unit, self._reach_rad)
-            return tiles.order[at], np.stack((tiles.x[at], tiles.y[at], tiles.z[at]))
-        return _pixels_near(self.sensor, anchor, self._reach_rad + self._anchor_margin_rad)
+            n_discs = len(self._disc_radii_rad)
+            return _Reach(tiles.order[at], ((0, at.size),) * n_discs,
+                          (np.stack((tiles.x[at], tiles.y[at], tiles.z[at])),) * n_discs)
+        return _reach_of_anchor(self.sensor, anchor, self._disc_radii_rad, self._anchor_margin_rad)
 
     def ring_sums(self, frame_counts: np.ndarray, aoa_unit, full_scale: int | None = None,
                   anchor: int | None = None) -> FrameRingCounts:
@@ -241,17 +271,26 @@ class RingGeometry:
             raise ValueError(f"frame_counts shape {np.shape(frame_counts)} does not match the ring geometry's "
                              f"{self.sensor.shape}")
         unit = np.asarray(aoa_unit, dtype=float) / np.linalg.norm(aoa_unit)
-        index, (x, y, z) = self._pixels_within_reach(unit, anchor)
-        cosines = cosines_to((x, y, z), unit)
-        near = cosines > min(self._cos_outer_ascending[0], self._cos_window)  # in a ring or the window
-        cosines = cosines[near]
-        counts = np.asarray(frame_counts).reshape(-1)[index[near]].astype(np.int64)
-        # nested discs [0, r_i): ring i is disc i less disc i - 1 (the rule of _ring_index)
-        discs = [cosines > c for c in self._cos_outer_ascending[::-1]]
-        disc_sums = np.array([np.sum(counts[d]) for d in discs], dtype=np.int64)
-        disc_pixels = np.array([np.count_nonzero(d) for d in discs], dtype=np.int64)
-        window = cosines > self._cos_window
-        saturated = full_scale is not None and bool(np.any(counts >= full_scale))
-        return FrameRingCounts(sums=np.diff(disc_sums, prepend=0), pixels=np.diff(disc_pixels, prepend=0),
-                               window_sum=int(np.sum(counts[window])),
-                               window_pixels=int(np.count_nonzero(window)), saturated=saturated)
+        reach = self._reach(unit, anchor)
+        counts = np.asarray(frame_counts).reshape(-1)[reach.index]
+        tested: dict[tuple[int, int], np.ndarray] = {}  # a band's cosines, computed once for the discs sharing it
+        disc_sums, disc_pixels, insides = [], [], []
+        for cos_r, (start, stop), xyz in zip(self._cos_discs, reach.bands, reach.band_xyz):
+            if (start, stop) not in tested:
+                tested[start, stop] = cosines_to(xyz, unit)
+            inside = tested[start, stop] > cos_r
+            disc_sums.append(int(counts[:start].sum(dtype=np.int64)) + int(counts[start:stop][inside].sum(dtype=np.int64)))
+            disc_pixels.append(start + int(np.count_nonzero(inside)))
+            insides.append(inside)
+        saturated = full_scale is not None and counts.size > 0 and int(counts.max()) >= full_scale \
+            and self._saturated(counts, *reach.bands[self._widest_disc], insides[self._widest_disc], full_scale)
+        n = self.n_rings  # ring i is disc i less disc i - 1
+        return FrameRingCounts(sums=np.array([b - a for a, b in zip([0] + disc_sums[:n - 1], disc_sums[:n])], dtype=np.int64),
+                               pixels=np.array([b - a for a, b in zip([0] + disc_pixels[:n - 1], disc_pixels[:n])],
+                                               dtype=np.int64),
+                               window_sum=disc_sums[-1], window_pixels=disc_pixels[-1], saturated=saturated)
+
+    @staticmethod
+    def _saturated(counts: np.ndarray, start: int, stop: int, inside: np.ndarray, full_scale: int) -> bool:
+        """Whether a pixel of the widest disc (before start, or in its band and inside) reached full_scale."""
+        return bool(np.any(counts[:start] >= full_scale) or np.any(counts[start:stop][inside] >= full_scale))
