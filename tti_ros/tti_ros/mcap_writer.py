@@ -45,7 +45,10 @@ class McapFileWriter:
         self._data_crc = 0
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
-        self._chunk_indexes: list[ChunkIndex] = []
+        # the summary's ChunkIndex records, serialized as each chunk is written: about 110 B a chunk,
+        # where the record objects took about 600 (12,000 chunks in 10 minutes of frames)
+        self._chunk_index_records = bytearray()
+        self._chunk_count = 0
         self._metadata_indexes: list[MetadataIndex] = []
         self._counts: dict[int, int] = defaultdict(int)
         self._start_ns: int | None = None
@@ -61,10 +64,8 @@ class McapFileWriter:
 
     def _write_record(self, record) -> int:
         """Write one top-level record; return its offset."""
-        builder = RecordBuilder()
-        record.write(builder)
         offset = self._file.tell()
-        self._write_data(builder.end())
+        self._write_data(_serialized(record))
         return offset
 
     def add_schema(self, name: str, encoding: str, data: bytes) -> int:
@@ -117,11 +118,12 @@ class McapFileWriter:
         offsets = {}
         for channel_id, entries in self._chunk_index.items():
             offsets[channel_id] = self._write_record(MessageIndex(channel_id=channel_id, records=entries))
-        self._chunk_indexes.append(ChunkIndex(
+        self._chunk_index_records += _serialized(ChunkIndex(
             message_start_time=chunk.message_start_time, message_end_time=chunk.message_end_time,
             chunk_start_offset=chunk_offset, chunk_length=index_start - chunk_offset,
             message_index_offsets=offsets, message_index_length=self._file.tell() - index_start,
             compression=self._compression, compressed_size=len(body), uncompressed_size=len(records)))
+        self._chunk_count += 1
         self._new_chunk()
         self._file.flush()
 
@@ -136,11 +138,12 @@ class McapFileWriter:
         summary = RecordBuilder()
         offsets = []
 
-        def group(opcode, records):
+        def group(opcode, records=(), serialized=b""):
             start = summary.count
             for record in records:
                 record.write(summary)
-            if records:
+            summary.write(serialized)
+            if summary.count > start:
                 offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + start,
                                              group_length=summary.count - start))
         group(Opcode.SCHEMA, self._schemas)
@@ -148,10 +151,10 @@ class McapFileWriter:
         group(Opcode.STATISTICS, [Statistics(
             message_count=sum(self._counts.values()), schema_count=len(self._schemas),
             channel_count=len(self._channels), attachment_count=0, metadata_count=len(self._metadata_indexes),
-            chunk_count=len(self._chunk_indexes), message_start_time=self._start_ns or 0,
+            chunk_count=self._chunk_count, message_start_time=self._start_ns or 0,
             message_end_time=self._end_ns, channel_message_counts=dict(self._counts))])
         group(Opcode.METADATA_INDEX, self._metadata_indexes)
-        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.CHUNK_INDEX, serialized=bytes(self._chunk_index_records))
         offset_start = summary_start + summary.count
         for offset in offsets:
             offset.write(summary)
@@ -167,3 +170,10 @@ class McapFileWriter:
     @property
     def time_range_ns(self) -> tuple[int, int]:
         return (self._start_ns or 0, self._end_ns)
+
+
+def _serialized(record) -> bytes:
+    """One MCAP record's bytes (opcode, length, content)."""
+    builder = RecordBuilder()
+    record.write(builder)
+    return builder.end()
