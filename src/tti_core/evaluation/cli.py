@@ -8,7 +8,10 @@
   tti-eval list
 
 Bad input (a cases file with an unknown column, a value out of range, no rows; an unknown
-estimator or set) prints one line naming the row and the column and exits with status 2.
+estimator or set) prints one line naming the row and the column and exits with status 2. A
+campaign that stops (a worker process died, the dask scheduler cannot be reached) prints one line
+on what happened and how far it got, writes no results, and exits with status 1; with
+--checkpoint the same command resumes it.
 The formats are documented in docs/evaluation.md.
 """
 from __future__ import annotations
@@ -21,8 +24,11 @@ from pathlib import Path
 from .cases import NAMED_SETS, CaseError, named_set, read_cases, select, with_reps, write_cases
 from .estimators import DEFAULT_KEYS, ESTIMATORS
 from .metrics import group, pool
+from .runner import CampaignError
 
 BAD_INPUT = 2
+#: Exit status of a campaign that stopped (a worker died, no scheduler): the checkpoint resumes it.
+CAMPAIGN_STOPPED = 1
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -135,6 +141,9 @@ def main(argv=None) -> int:
     except (CaseError, FileNotFoundError) as err:
         print(f"tti-eval: error: {err}", file=sys.stderr)
         return BAD_INPUT
+    except CampaignError as err:
+        print(f"tti-eval: stopped: {err}", file=sys.stderr)
+        return CAMPAIGN_STOPPED
 
 
 if __name__ == "__main__":

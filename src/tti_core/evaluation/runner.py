@@ -14,17 +14,28 @@ chunk is saved there, and a rerun of the same campaign (same cases, estimators a
 the saved chunks instead of computing them again: a long campaign survives an interruption. A
 saved chunk is only reused by the same code and physics (code_digest: the tti_core sources but
 the report's, and the physics hash), so chunks saved before an estimator changed are recomputed.
+
+Chunks are started in a seeded shuffled order, so that the progress bar's rate (the average since
+the start) is that of a sample of the whole campaign and its time remaining honest early: in case
+order, the chunks of one atmosphere and AOA come together and cost alike. A worker that dies, a
+scheduler that cannot be reached or a saved chunk that cannot be read stops nothing silently:
+CampaignError says what happened in one line, no partial campaign is returned, and the chunks
+finished before are in the checkpoint for the next run.
 """
 from __future__ import annotations
 
 import hashlib
 import os
 import pickle
+import random
+import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
+from functools import lru_cache
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -40,9 +51,21 @@ from .sampling import Draws, draw_fast, draw_full
 from .signals import StreamMeans, signal_model, stream_means
 
 CHUNK_CASES = 45
+#: Seed of the order chunks are started in (the numbers do not depend on it).
+ORDER_SEED = 1996
+#: How long to try to reach a dask scheduler before giving up [s].
+SCHEDULER_CONNECT_S = 20.0
 PATHS = ("fast", "full")
 #: One BLAS thread per worker process: the workers are the parallelism.
 _SINGLE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+
+
+class CampaignError(RuntimeError):
+    """A campaign that could not finish: one line on what happened and how to resume."""
+
+
+class _DaskWorkersDied(RuntimeError):
+    """The dask workers that ran one chunk died, as many times as the scheduler allows."""
 
 
 @dataclass
@@ -54,6 +77,7 @@ class ChunkResult:
     bounds: list[dict]
     seconds: dict[str, float] = field(default_factory=dict)
     calls: dict[str, int] = field(default_factory=dict)
+    code: str = ""  # code_digest() of the worker that computed it
 
 
 def chunks(cases: Sequence[Case], size: int = CHUNK_CASES) -> list[list[tuple[int, Case]]]:
@@ -73,7 +97,7 @@ def evaluate_chunk(chunk: list[tuple[int, Case]], keys: Sequence[str], path: str
     j, v, r = ([getattr(c, name) for _, c in chunk] for name in ("intensity_mw_sr", "velocity_mps", "range_m"))
     means = stream_means(model, j, v, r)
     bounds = tti_bounds(atmosphere, first.azimuth_deg, first.elevation_deg, j, v, r)
-    result = ChunkResult(rows=[], bounds=[])
+    result = ChunkResult(rows=[], bounds=[], code=_worker_code())
     for k, (index, case) in enumerate(chunk):
         reps = max(e.reps(case.reps_rings, case.reps_window) for e in chosen)
         draws = case_draws(case, StreamMeans(rings=means.rings[k], window=means.window[k]), reps, path)
@@ -178,27 +202,51 @@ def run(cases: Sequence[Case], keys: Sequence[str], path: str = "fast", workers:
     store = _Checkpoint(checkpoint, keys, path) if checkpoint else None
     results: list[ChunkResult | None] = [store.load(part) if store else None for part in parts]
     todo = [i for i, r in enumerate(results) if r is None]
+    if store and len(todo) == len(parts):
+        store.say_if_foreign(parts)
+    random.Random(ORDER_SEED).shuffle(todo)
+    # smoothing 0: the rate is the average since the start, over chunks in shuffled order
     bar = tqdm(total=len(cases), initial=sum(len(p) for p, r in zip(parts, results) if r is not None), unit="case",
-               desc="tti-eval", disable=not progress)
+               desc="tti-eval", disable=not progress, smoothing=0)
+
+    code = code_digest()
 
     def done(i: int, result: ChunkResult):
+        if result.code != code:  # a cluster's worker with another revision or other tables
+            raise CampaignError(_stopped(f"a worker runs other code or physics than this client (code digest "
+                                         f"{result.code[:12] or 'none'}, here {code[:12]}): install the same "
+                                         "revision and tables on every worker", results, store))
         results[i] = result
         if store:
             store.save(parts[i], result)
         bar.update(len(parts[i]))
 
     start = time.perf_counter()
-    if scheduler:
-        workers = _run_dask([parts[i] for i in todo], keys, path, scheduler, lambda k, r: done(todo[k], r))
-    else:
-        workers = workers or os.cpu_count() or 1
-        if todo:
-            with _single_threaded_children(), ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-                futures = {pool.submit(evaluate_chunk, parts[i], tuple(keys), path): i for i in todo}
-                for future in as_completed(futures):
-                    done(futures[future], future.result())
-    bar.close()
+    try:
+        if scheduler:
+            workers = _run_dask([parts[i] for i in todo], keys, path, scheduler, lambda k, r: done(todo[k], r))
+        else:
+            workers = workers or os.cpu_count() or 1
+            if todo:
+                with _single_threaded_children(), ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+                    futures = {pool.submit(evaluate_chunk, parts[i], tuple(keys), path): i for i in todo}
+                    for future in as_completed(futures):
+                        done(futures[future], future.result())
+    except BrokenProcessPool as err:
+        raise CampaignError(_stopped("a worker process died (killed, or out of memory)", results, store)) from err
+    except _DaskWorkersDied as err:
+        raise CampaignError(_stopped(str(err), results, store)) from err
+    finally:
+        bar.close()
     return _collect(results, time.perf_counter() - start, workers, len(parts) - len(todo))
+
+
+def _stopped(what: str, results: list, store) -> str:
+    """The line a stopped campaign ends with: what happened, how far it got, how to go on."""
+    finished = sum(r is not None for r in results)
+    resume = ("they are in the checkpoint: run the same command again to resume" if store
+              else "run with --checkpoint to keep finished chunks across a failure")
+    return f"{what}; {finished} of {len(results)} chunks had finished, {resume}"
 
 
 #: Modules of the evaluation package that only read or present results: editing them keeps checkpoints.
@@ -220,6 +268,12 @@ def code_digest() -> str:
     return digest.hexdigest()
 
 
+@lru_cache(maxsize=1)
+def _worker_code() -> str:
+    """code_digest() once per worker process."""
+    return code_digest()
+
+
 class _Checkpoint:
     """Finished chunks as pickles named by a digest of (chunk cases, estimators, path, code_digest)."""
 
@@ -233,8 +287,30 @@ class _Checkpoint:
         return self.directory / f"chunk-{digest}.pkl"
 
     def load(self, part) -> ChunkResult | None:
+        """The saved result of a chunk; None (computed again, said in one line) if it is missing,
+        unreadable or not this chunk's."""
         file = self._file(part)
-        return pickle.loads(file.read_bytes()) if file.is_file() else None
+        if not file.is_file():
+            return None
+        try:
+            result = pickle.loads(file.read_bytes())
+        except Exception as err:  # a truncated or foreign file: any unpickling error
+            print(f"tti-eval: {file}: unreadable ({type(err).__name__}: {err}); its chunk is computed again",
+                  file=sys.stderr)
+            return None
+        if not isinstance(result, ChunkResult) or [b["index"] for b in result.bounds] != [i for i, _ in part]:
+            print(f"tti-eval: {file}: not the result of its chunk; computed again", file=sys.stderr)
+            return None
+        return result
+
+    def say_if_foreign(self, parts) -> None:
+        """One line if the directory holds saved chunks but none of this run's (other code, physics,
+        estimators or path): every chunk is computed again, the others are left as they are."""
+        ours = {self._file(part).name for part in parts}
+        foreign = [f for f in self.directory.glob("chunk-*.pkl") if f.name not in ours]
+        if foreign:
+            print(f"tti-eval: {self.directory}: {len(foreign)} saved chunks are from other code, physics, estimators "
+                  "or path; every chunk is computed again", file=sys.stderr)
 
     def save(self, part, result: ChunkResult):
         file = self._file(part)
@@ -245,14 +321,24 @@ class _Checkpoint:
 
 def _run_dask(parts, keys, path: str, scheduler: str, done) -> int:
     """Evaluate parts on a dask.distributed cluster; done(k, result) as each finishes."""
-    from distributed import Client
+    from distributed import Client, KilledWorker
     from distributed import as_completed as dask_completed
 
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler, timeout=SCHEDULER_CONNECT_S)
+    except ValueError as err:
+        raise CampaignError(f"--scheduler {scheduler}: not a dask scheduler address ({err})") from err
+    except OSError as err:  # refused or timed out
+        raise CampaignError(f"--scheduler {scheduler}: cannot reach the dask scheduler within "
+                            f"{SCHEDULER_CONNECT_S:g} s ({type(err).__name__}: {err})") from err
+    with client:
         futures = client.map(evaluate_chunk, parts, keys=tuple(keys), path=path, pure=False)
         where = {f.key: k for k, f in enumerate(futures)}
-        for future in dask_completed(futures):
-            done(where[future.key], future.result())
+        try:
+            for future in dask_completed(futures):
+                done(where[future.key], future.result())
+        except KilledWorker as err:
+            raise _DaskWorkersDied(f"dask workers died on one chunk as often as the scheduler allows ({err})") from err
         return len(client.scheduler_info().get("workers", {})) or 1
 
 
