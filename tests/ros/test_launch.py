@@ -194,7 +194,10 @@ def test_demo_launch_topology_runs_one_process_per_node(tmp_path):
     assert all(code == 0 for code, _, _ in results.values()), {n: r[2][-1500:] for n, r in results.items() if r[0]}
     rows = [line.split(",") for line in (out / "estimates.csv").read_text().splitlines()[1:]]
     families = {r[1] for r in rows if r[3] == "True"}
-    assert families == {"param_match", "curve_fit"}, results["demo_monitor"][1][-2000:]
+    # on failure, every node's stderr too: a CI run once had the monitor see no curve_fit estimate
+    # in its 60 s, cause not found (the worker's build, a lost window, or a deaf link)
+    assert families == {"param_match", "curve_fit"}, (results["demo_monitor"][1][-2000:],
+                                                      {n: r[2][-1200:] for n, r in results.items()})
     assert (out / "estimates.png").stat().st_size > 0
     recorded = bag_topics(out / "bag")
     assert {"/pod1/uv/frame", "/pod1/uv/window", "/pod1/tti/param_match/estimate"} <= set(recorded)
