@@ -48,9 +48,10 @@ def same_rows(left: list[dict], right: list[dict]) -> bool:
 MMAP_THRESHOLD = str(32 * 2**20)
 
 
-def timed(label: str, **kwargs) -> tuple[float, list[dict]]:
+def timed(label: str, cases, chunk_size: int, **kwargs) -> tuple[float, list[dict]]:
+    """(wall s, rows) of the campaign on cases, run as `run(**kwargs)` directs."""
     start = time.perf_counter()
-    campaign = run(CASES, DEFAULT_KEYS, progress=False, chunk_size=CHUNK_SIZE, **kwargs)
+    campaign = run(cases, DEFAULT_KEYS, progress=False, chunk_size=chunk_size, **kwargs)
     wall = time.perf_counter() - start
     print(f"{label}: {wall:.1f} s", flush=True)
     return wall, campaign.rows
@@ -61,8 +62,8 @@ def echo(sent: bytes, returned: int) -> bytes:
     return bytes(returned)
 
 
-def on_cluster(workers: int, sent: int, returned: int, mmap_threshold: str | None = MMAP_THRESHOLD
-               ) -> tuple[float, list[dict], float]:
+def on_cluster(cases, chunk_size: int, workers: int, sent: int, returned: int,
+               mmap_threshold: str | None = MMAP_THRESHOLD) -> tuple[float, list[dict], float]:
     """(wall, rows) of the campaign on a LocalCluster of `workers` (their MALLOC_MMAP_THRESHOLD_,
     None for the nanny's default environment), and the round trip of one no-op task carrying a
     chunk's bytes [s]."""
@@ -74,7 +75,7 @@ def on_cluster(workers: int, sent: int, returned: int, mmap_threshold: str | Non
         os.environ["MALLOC_MMAP_THRESHOLD_"] = mmap_threshold  # the nannies pass it on to their workers
     with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
-        wall, rows = timed(f"dask {workers}", scheduler=cluster.scheduler_address)
+        wall, rows = timed(f"dask {workers}", cases, chunk_size, scheduler=cluster.scheduler_address)
         with distributed.Client(cluster.scheduler_address) as client:
             client.gather(client.map(echo, [bytes(sent)] * 10, returned=returned, pure=False))  # connections up
             start = time.perf_counter()
@@ -84,25 +85,26 @@ def on_cluster(workers: int, sent: int, returned: int, mmap_threshold: str | Non
 
 
 def main() -> int:
-    global CASES, CHUNK_SIZE
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--set", default="thesis-small")
     parser.add_argument("--reps", type=int, default=10)
     parser.add_argument("--chunk-cases", type=int, default=12)
     opts = parser.parse_args()
-    CASES, CHUNK_SIZE = with_reps(named_set(opts.set), opts.reps), opts.chunk_cases
-    parts = chunks(CASES, CHUNK_SIZE)
+    cases, size = with_reps(named_set(opts.set), opts.reps), opts.chunk_cases
+    parts = chunks(cases, size)
     sent = int(sum(len(pickle.dumps((part, tuple(DEFAULT_KEYS), "fast"))) for part in parts[:3]) / 3)
     back = int(sum(len(pickle.dumps(evaluate_chunk(part, DEFAULT_KEYS))) for part in parts[:3]) / 3)
     walls, rows, round_trips = {}, {}, {}
     for workers in (1, 2):
-        walls[f"local_{workers}"], rows[f"local_{workers}"] = timed(f"local {workers}", workers=workers)
-        walls[f"dask_{workers}"], rows[f"dask_{workers}"], round_trips[workers] = on_cluster(workers, sent, back)
-    walls["dask_1_nanny_malloc"], rows["dask_1_nanny_malloc"], _ = on_cluster(1, sent, back, mmap_threshold=None)
+        walls[f"local_{workers}"], rows[f"local_{workers}"] = timed(f"local {workers}", cases, size, workers=workers)
+        walls[f"dask_{workers}"], rows[f"dask_{workers}"], round_trips[workers] = on_cluster(cases, size, workers,
+                                                                                              sent, back)
+    walls["dask_1_nanny_malloc"], rows["dask_1_nanny_malloc"], _ = on_cluster(cases, size, 1, sent, back,
+                                                                              mmap_threshold=None)
     identical = {name: same_rows(rows["local_1"], r) for name, r in rows.items()}
     compute_s = walls["local_1"] / len(parts)
     results = {
-        "set": opts.set, "reps": opts.reps, "cases": len(CASES), "chunks": len(parts), "chunk_cases": CHUNK_SIZE,
+        "set": opts.set, "reps": opts.reps, "cases": len(cases), "chunks": len(parts), "chunk_cases": size,
         "campaign_chunk_cases": CHUNK_CASES, "worker_mmap_threshold": MMAP_THRESHOLD,
         "estimators": list(DEFAULT_KEYS), "wall_s": {k: round(v, 2) for k, v in walls.items()},
         "speedup_2_workers": {"local": round(walls["local_1"] / walls["local_2"], 3),

@@ -199,7 +199,8 @@ def run(cases: Sequence[Case], keys: Sequence[str], path: str = "fast", workers:
     if path not in PATHS:
         raise ValueError(f"path = {path!r} is not accepted: choose one of {', '.join(PATHS)}")
     parts = chunks(cases, chunk_size)
-    store = _Checkpoint(checkpoint, keys, path) if checkpoint else None
+    code = code_digest()
+    store = _Checkpoint(checkpoint, keys, path, code) if checkpoint else None
     results: list[ChunkResult | None] = [store.load(part) if store else None for part in parts]
     todo = [i for i, r in enumerate(results) if r is None]
     if store and len(todo) == len(parts):
@@ -208,8 +209,6 @@ def run(cases: Sequence[Case], keys: Sequence[str], path: str = "fast", workers:
     # smoothing 0: the rate is the average since the start, over chunks in shuffled order
     bar = tqdm(total=len(cases), initial=sum(len(p) for p, r in zip(parts, results) if r is not None), unit="case",
                desc="tti-eval", disable=not progress, smoothing=0)
-
-    code = code_digest()
 
     def done(i: int, result: ChunkResult):
         if result.code != code:  # a cluster's worker with another revision or other tables
@@ -229,9 +228,13 @@ def run(cases: Sequence[Case], keys: Sequence[str], path: str = "fast", workers:
             workers = workers or os.cpu_count() or 1
             if todo:
                 with _single_threaded_children(), ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-                    futures = {pool.submit(evaluate_chunk, parts[i], tuple(keys), path): i for i in todo}
-                    for future in as_completed(futures):
-                        done(futures[future], future.result())
+                    try:
+                        futures = {pool.submit(evaluate_chunk, parts[i], tuple(keys), path): i for i in todo}
+                        for future in as_completed(futures):
+                            done(futures[future], future.result())
+                    except BaseException:  # stop now: the pool's exit would first run every chunk still queued
+                        pool.shutdown(cancel_futures=True)
+                        raise
     except BrokenProcessPool as err:
         raise CampaignError(_stopped("a worker process died (killed, or out of memory)", results, store)) from err
     except _DaskWorkersDied as err:
@@ -275,12 +278,12 @@ def _worker_code() -> str:
 
 
 class _Checkpoint:
-    """Finished chunks as pickles named by a digest of (chunk cases, estimators, path, code_digest)."""
+    """Finished chunks as pickles named by a digest of (chunk cases, estimators, path, code: the run's code_digest)."""
 
-    def __init__(self, directory: Path, keys: Sequence[str], path: str):
+    def __init__(self, directory: Path, keys: Sequence[str], path: str, code: str):
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
-        self.tag = repr((tuple(keys), path, code_digest()))
+        self.tag = repr((tuple(keys), path, code))
 
     def _file(self, part) -> Path:
         digest = hashlib.sha256((self.tag + repr(part)).encode()).hexdigest()[:24]
